@@ -1,0 +1,12 @@
+# The pkmcal command line (contract section 3). CLI11 is included by main.cpp alone and
+# nlohmann-json by the command sources alone: both are heavy headers.
+add_executable(pkmcal
+  main.cpp
+  command_support.cpp
+  validate_command.cpp
+  kinematics_commands.cpp
+)
+target_link_libraries(pkmcal PRIVATE
+  pkmcal::framework pkmcal::mechanisms
+  CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json pkmcal_warnings)
+set_target_properties(pkmcal PROPERTIES ENABLE_EXPORTS ON)

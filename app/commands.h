@@ -1,0 +1,30 @@
+#pragma once
+// The subcommands of `pkmcal`, each a function of its parsed options. main.cpp parses the
+// command line (CLI11); these run the command. Each returns the exit status, and throws
+// pkmcal::Error (exit 1) or pkmcal::UsageError (exit 2) with a one-line message.
+
+#include <string>
+
+#include "pkmcal/framework/mechanism_registry.h"
+
+namespace pkmcal::app {
+
+struct ValidateOptions {
+  std::string model, data;
+  bool json = false;
+};
+int RunValidate(const MechanismRegistry& registry, const ValidateOptions& options);
+
+struct ForwardOptions {
+  std::string model, inputs;  // inputs: "q1,...,qN"
+  bool json = false;
+};
+int RunForward(const MechanismRegistry& registry, const ForwardOptions& options);
+
+struct InverseOptions {
+  std::string model, pose, abz;  // exactly one of pose ("x,y,z,qw,qx,qy,qz") and abz
+  bool json = false;
+};
+int RunInverse(const MechanismRegistry& registry, const InverseOptions& options);
+
+}  // namespace pkmcal::app

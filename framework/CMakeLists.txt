@@ -1,0 +1,23 @@
+# pkmcal::framework — the mechanism-independent core: poses and rotations, reflector frames,
+# measurement and model files, the Mechanism interface and its registry, forward kinematics
+# by Newton on closure equations, pose-error statistics.
+add_library(pkmcal_framework
+  src/error.cpp
+  src/rotation.cpp
+  src/reflector_frame.cpp
+  src/measurement_csv.cpp
+  src/model_node.cpp
+  src/model_file.cpp
+  src/atomic_file.cpp
+  src/mechanism.cpp
+  src/mechanism_registry.cpp
+  src/forward_kinematics.cpp
+  src/pose_error.cpp
+)
+add_library(pkmcal::framework ALIAS pkmcal_framework)
+target_include_directories(pkmcal_framework PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(pkmcal_framework
+  PUBLIC Eigen3::Eigen
+  PRIVATE fmt::fmt nlohmann_json::nlohmann_json pkmcal_warnings)

@@ -1,0 +1,27 @@
+#pragma once
+// The contract's measurement file (interface.md section 1): reading and writing.
+
+#include <string>
+#include <vector>
+
+#include "pkmcal/framework/measurement.h"
+
+namespace pkmcal {
+
+/// Reads a measurement CSV for a mechanism with `num_actuators` inputs (columns q1..qN).
+/// Every fault the contract lists throws InputError whose message starts "FILE:LINE:COL: "
+/// and names the column: a missing, unknown or duplicated column, an empty, non-numeric or
+/// non-finite value, a wrong number of fields, both pose forms or neither, a quaternion whose
+/// norm is off 1 by more than 1e-3, a degenerate reflector triangle, no data rows.
+MeasurementSet ReadMeasurementCsv(const std::string& path, int num_actuators);
+
+/// The same, from text in memory; `source` names it in messages.
+MeasurementSet ParseMeasurementCsv(const std::string& text, const std::string& source,
+                                   int num_actuators);
+
+/// Formats rows in the given form (points form needs every row's points), full precision
+/// (17 significant digits), quaternions with qw >= 0. Each comment line is written as "# ...".
+std::string FormatMeasurementCsv(const MeasurementSet& set,
+                                 const std::vector<std::string>& comments);
+
+}  // namespace pkmcal

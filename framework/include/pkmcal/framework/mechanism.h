@@ -1,0 +1,70 @@
+#pragma once
+// A mechanism: the immutable description of one machine's kinematics (nominal or identified
+// geometry), as a mechanism plugin provides it to the framework.
+//
+// The framework needs from a mechanism its closure equations and a branch-correct starting
+// pose; from these it solves forward kinematics (forward_kinematics.h). Inverse kinematics
+// is the mechanism's own. A mechanism with fewer than 6 degrees of freedom also says which
+// pose coordinates are independent and computes the dependent ones (parasitic motion).
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pkmcal/framework/model_writer.h"
+#include "pkmcal/framework/pose.h"
+
+namespace pkmcal {
+
+/// Nullable outputs of Mechanism::EvaluateClosure, Ceres style: a null pointer is not wanted.
+struct ClosureJacobians {
+  Matrix6d* J_c_pose = nullptr;          ///< d(closure)/d(pose delta), see RetractPose
+  Eigen::MatrixXd* J_c_inputs = nullptr;  ///< d(closure)/d(q), 6 x num_actuators
+};
+
+/// The outcome of an inverse-kinematics request.
+struct InverseKinematicsResult {
+  bool ok = false;
+  Eigen::VectorXd inputs;  ///< q1..qN when ok
+  std::string failure;     ///< why not, when !ok (names the limb)
+};
+
+class Mechanism {
+ public:
+  virtual ~Mechanism() = default;
+
+  /// The registered name, as in model files ("3-PRS").
+  virtual std::string name() const = 0;
+  virtual int num_actuators() const = 0;
+
+  /// The six closure equations c(q, T), zero exactly when the platform pose T is assembled
+  /// at inputs q; each in metres. `jacobians` (optional) receives their derivatives.
+  virtual void EvaluateClosure(const Eigen::VectorXd& inputs, const Pose& pose, Vector6d* c,
+                               const ClosureJacobians& jacobians = {}) const = 0;
+
+  /// A starting pose for Newton from which it converges to the working assembly mode.
+  virtual Pose InitialGuess(const Eigen::VectorXd& inputs) const = 0;
+
+  /// Whether an assembled pose is in the working assembly mode (e.g. links reach upward).
+  virtual bool InWorkingAssemblyMode(const Eigen::VectorXd& inputs, const Pose& pose) const;
+
+  /// Names of the independent pose coordinates, e.g. {"alpha", "beta", "z"} for the 3-PRS;
+  /// the six {"x", "y", "z", "alpha", "beta", "gamma"} for a 6-DOF mechanism.
+  virtual std::vector<std::string> IndependentCoordinates() const;
+  /// The independent coordinates of a pose, in the order of IndependentCoordinates().
+  virtual Eigen::VectorXd IndependentCoordinatesOf(const Pose& pose) const;
+  /// The pose with the given independent coordinates that satisfies the mechanism's
+  /// constraints (the parasitic motion), or nothing with `why` set.
+  virtual std::optional<Pose> CompletePose(const Eigen::VectorXd& independent,
+                                           std::string* why) const;
+
+  /// Inputs that put the platform at `pose`, which must satisfy the constraints (see
+  /// CompletePose).
+  virtual InverseKinematicsResult InverseKinematics(const Pose& pose) const = 0;
+
+  /// Writes the geometry in the mechanism's `identified` schema (contract section 2).
+  virtual void WriteIdentified(ModelWriter& identified) const = 0;
+};
+
+}  // namespace pkmcal

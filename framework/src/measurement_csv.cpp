@@ -1,0 +1,302 @@
+#include "pkmcal/framework/measurement_csv.h"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <map>
+#include <string_view>
+
+#include "pkmcal/framework/atomic_file.h"
+#include "pkmcal/framework/error.h"
+#include "pkmcal/framework/rotation.h"
+
+namespace pkmcal {
+namespace {
+
+constexpr const char* kPoseColumns[] = {"x", "y", "z", "qw", "qx", "qy", "qz"};
+constexpr const char* kPointColumns[] = {"m1x", "m1y", "m1z", "m2x", "m2y", "m2z",
+                                         "m3x", "m3y", "m3z", "n1x", "n1y", "n1z",
+                                         "n2x", "n2y", "n2z", "n3x", "n3y", "n3z"};
+
+struct Field {
+  std::string_view text;  // trimmed
+  int column = 0;         // 1-based character column of the field's first character
+};
+
+bool IsBlank(char c) { return c == ' ' || c == '\t'; }
+
+std::string_view Trim(std::string_view s, int* leading = nullptr) {
+  size_t begin = 0, end = s.size();
+  while (begin < end && IsBlank(s[begin])) ++begin;
+  while (end > begin && IsBlank(s[end - 1])) --end;
+  if (leading) *leading = static_cast<int>(begin);
+  return s.substr(begin, end - begin);
+}
+
+std::vector<Field> SplitFields(std::string_view line) {
+  std::vector<Field> fields;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = line.find(',', start);
+    const std::string_view raw =
+        line.substr(start, comma == std::string_view::npos ? std::string_view::npos
+                                                           : comma - start);
+    int leading = 0;
+    const std::string_view text = Trim(raw, &leading);
+    fields.push_back({text, static_cast<int>(start) + leading + 1});
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return fields;
+}
+
+class Parser {
+ public:
+  Parser(const std::string& source, int num_actuators)
+      : source_(source), num_actuators_(num_actuators) {}
+
+  [[noreturn]] void Fail(int line, int column, const std::string& what) const {
+    throw InputError(FormatLocation(source_, line, column) + what);
+  }
+
+  MeasurementSet Parse(const std::string& text) {
+    MeasurementSet set;
+    set.source = source_;
+    std::string_view all(text);
+    if (all.substr(0, 3) == "\xEF\xBB\xBF") all.remove_prefix(3);  // UTF-8 byte-order mark
+    int line_number = 0;
+    bool have_header = false;
+    size_t start = 0;
+    while (start <= all.size()) {
+      const size_t newline = all.find('\n', start);
+      std::string_view line =
+          all.substr(start, newline == std::string_view::npos ? std::string_view::npos
+                                                              : newline - start);
+      start = newline == std::string_view::npos ? all.size() + 1 : newline + 1;
+      ++line_number;
+      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+      const std::string_view trimmed = Trim(line);
+      if (trimmed.empty() || trimmed.front() == '#') continue;
+      if (!have_header) {
+        ReadHeader(line, line_number, &set.form);
+        have_header = true;
+      } else {
+        set.rows.push_back(ReadRow(line, line_number, static_cast<int>(set.rows.size()) + 1,
+                                   set.form));
+      }
+    }
+    if (!have_header) Fail(0, 0, "no header line (the file is empty or only comments)");
+    if (set.rows.empty()) Fail(0, 0, "no data rows after the header");
+    return set;
+  }
+
+ private:
+  void ReadHeader(std::string_view line, int line_number, MeasurementForm* form) {
+    header_ = SplitFields(line);
+    std::map<std::string, int> known;  // column name -> role index
+    known["id"] = 0;
+    for (int i = 1; i <= num_actuators_; ++i) known[fmt::format("q{}", i)] = 0;
+    for (const char* name : kPoseColumns) known[name] = 0;
+    for (const char* name : kPointColumns) known[name] = 0;
+
+    std::map<std::string, int> seen;
+    bool any_pose = false, any_points = false;
+    for (size_t i = 0; i < header_.size(); ++i) {
+      const std::string name(header_[i].text);
+      if (name.empty()) Fail(line_number, header_[i].column, "empty column name in the header");
+      if (!known.count(name)) {
+        Fail(line_number, header_[i].column,
+             fmt::format("unknown column '{}' (expected id, q1..q{}, and x,y,z,qw,qx,qy,qz or "
+                         "m1x..n3z){}",
+                         name, num_actuators_, MissingSuffix(name)));
+      }
+      if (seen.count(name)) {
+        Fail(line_number, header_[i].column,
+             fmt::format("duplicated column '{}' (first at field {})", name, seen[name] + 1));
+      }
+      seen[name] = static_cast<int>(i);
+      for (const char* p : kPoseColumns) any_pose |= name == p;
+      for (const char* p : kPointColumns) any_points |= name == p;
+    }
+    if (any_pose && any_points) {
+      Fail(line_number, 1, "both pose-form (x..qz) and points-form (m1x..n3z) columns");
+    }
+    if (!any_pose && !any_points) {
+      Fail(line_number, 1, "no pose columns: need x,y,z,qw,qx,qy,qz or m1x..n3z");
+    }
+    *form = any_pose ? MeasurementForm::kPose : MeasurementForm::kPoints;
+    auto require = [&](const std::string& name) {
+      if (!seen.count(name)) Fail(line_number, 0, fmt::format("missing column '{}'", name));
+    };
+    for (int i = 1; i <= num_actuators_; ++i) require(fmt::format("q{}", i));
+    if (*form == MeasurementForm::kPose) {
+      for (const char* name : kPoseColumns) require(name);
+    } else {
+      for (const char* name : kPointColumns) require(name);
+    }
+    index_ = seen;
+  }
+
+  // For an unknown column, names the required columns the header lacks, to help with typos.
+  std::string MissingSuffix(const std::string&) const {
+    std::vector<std::string> names;
+    for (const Field& f : header_) names.emplace_back(f.text);
+    auto has = [&](const std::string& n) {
+      for (const auto& name : names)
+        if (name == n) return true;
+      return false;
+    };
+    std::string missing;
+    for (int i = 1; i <= num_actuators_; ++i) {
+      const std::string q = fmt::format("q{}", i);
+      if (!has(q)) missing += (missing.empty() ? "" : ", ") + q;
+    }
+    return missing.empty() ? "" : fmt::format("; missing column '{}'", missing);
+  }
+
+  double Number(const std::vector<Field>& fields, const std::string& name,
+                int line_number) const {
+    const Field& f = fields[index_.at(name)];
+    if (f.text.empty()) Fail(line_number, f.column, fmt::format("column '{}': empty value", name));
+    std::string_view digits = f.text;
+    if (digits.front() == '+') digits.remove_prefix(1);
+    double value = 0.0;
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (ec != std::errc() || end != digits.data() + digits.size()) {
+      if (ec == std::errc::result_out_of_range) {
+        Fail(line_number, f.column,
+             fmt::format("column '{}': value '{}' is out of range", name, f.text));
+      }
+      Fail(line_number, f.column,
+           fmt::format("column '{}': '{}' is not a number", name, f.text));
+    }
+    if (!std::isfinite(value)) {
+      Fail(line_number, f.column,
+           fmt::format("column '{}': non-finite value '{}'", name, f.text));
+    }
+    return value;
+  }
+
+  Eigen::Vector3d Point(const std::vector<Field>& fields, const std::string& prefix,
+                        int line_number) const {
+    return {Number(fields, prefix + "x", line_number), Number(fields, prefix + "y", line_number),
+            Number(fields, prefix + "z", line_number)};
+  }
+
+  Pose Frame(const std::vector<Field>& fields, const ReflectorTriangle& triangle,
+             const std::string& first_column, const char* which, int line_number) const {
+    std::string why;
+    const std::optional<Pose> frame = FrameFromReflectors(triangle, &why);
+    if (!frame) {
+      Fail(line_number, fields[index_.at(first_column)].column,
+           fmt::format("degenerate {} reflector triangle: {}", which, why));
+    }
+    return *frame;
+  }
+
+  Measurement ReadRow(std::string_view line, int line_number, int data_row,
+                      MeasurementForm form) const {
+    const std::vector<Field> fields = SplitFields(line);
+    if (fields.size() != header_.size()) {
+      const int column = fields.size() > header_.size()
+                             ? fields[header_.size()].column
+                             : static_cast<int>(line.size()) + 1;
+      Fail(line_number, column,
+           fmt::format("expected {} fields as in the header, found {}", header_.size(),
+                       fields.size()));
+    }
+    Measurement m;
+    m.line = line_number;
+    if (index_.count("id")) {
+      const Field& f = fields[index_.at("id")];
+      if (f.text.empty()) Fail(line_number, f.column, "column 'id': empty value");
+      m.id = std::string(f.text);
+    } else {
+      m.id = std::to_string(data_row);
+    }
+    m.inputs.resize(num_actuators_);
+    for (int i = 0; i < num_actuators_; ++i) {
+      m.inputs[i] = Number(fields, fmt::format("q{}", i + 1), line_number);
+    }
+    if (form == MeasurementForm::kPose) {
+      m.pose.position = {Number(fields, "x", line_number), Number(fields, "y", line_number),
+                         Number(fields, "z", line_number)};
+      const Eigen::Vector4d q(Number(fields, "qw", line_number), Number(fields, "qx", line_number),
+                              Number(fields, "qy", line_number),
+                              Number(fields, "qz", line_number));
+      const double norm = q.norm();
+      if (!(std::abs(norm - 1.0) <= 1e-3)) {
+        Fail(line_number, fields[index_.at("qw")].column,
+             fmt::format("bad quaternion: norm {:.6g} is off 1 by more than 1e-3", norm));
+      }
+      m.pose.rotation = RotationFromQuaternion(q);
+    } else {
+      ReflectorPoints points;
+      points.platform = {Point(fields, "m1", line_number), Point(fields, "m2", line_number),
+                         Point(fields, "m3", line_number)};
+      points.base = {Point(fields, "n1", line_number), Point(fields, "n2", line_number),
+                     Point(fields, "n3", line_number)};
+      const Pose tool = Frame(fields, points.platform, "m1x", "platform (M1..M3)", line_number);
+      const Pose base = Frame(fields, points.base, "n1x", "base (N1..N3)", line_number);
+      m.pose = RelativePose(base, tool);
+      m.points = points;
+    }
+    return m;
+  }
+
+  std::string source_;
+  int num_actuators_;
+  std::vector<Field> header_;
+  std::map<std::string, int> index_;
+};
+
+}  // namespace
+
+MeasurementSet ParseMeasurementCsv(const std::string& text, const std::string& source,
+                                   int num_actuators) {
+  return Parser(source, num_actuators).Parse(text);
+}
+
+MeasurementSet ReadMeasurementCsv(const std::string& path, int num_actuators) {
+  return ParseMeasurementCsv(ReadTextFile(path), path, num_actuators);
+}
+
+std::string FormatMeasurementCsv(const MeasurementSet& set,
+                                 const std::vector<std::string>& comments) {
+  std::string out;
+  for (const std::string& c : comments) out += "# " + c + "\n";
+  const int n = set.rows.empty() ? 0 : static_cast<int>(set.rows.front().inputs.size());
+  out += "id";
+  for (int i = 1; i <= n; ++i) out += fmt::format(",q{}", i);
+  if (set.form == MeasurementForm::kPose) {
+    for (const char* c : kPoseColumns) out += fmt::format(",{}", c);
+  } else {
+    for (const char* c : kPointColumns) out += fmt::format(",{}", c);
+  }
+  out += "\n";
+  auto put = [&out](const Eigen::Vector3d& v) {
+    out += fmt::format(",{:.17g},{:.17g},{:.17g}", v.x(), v.y(), v.z());
+  };
+  for (const Measurement& m : set.rows) {
+    out += m.id;
+    for (int i = 0; i < m.inputs.size(); ++i) out += fmt::format(",{:.17g}", m.inputs[i]);
+    if (set.form == MeasurementForm::kPose) {
+      put(m.pose.position);
+      const Eigen::Vector4d q = QuaternionFromRotation(m.pose.rotation);
+      out += fmt::format(",{:.17g},{:.17g},{:.17g},{:.17g}", q[0], q[1], q[2], q[3]);
+    } else {
+      if (!m.points) throw Error("points form requested for a row without reflector points");
+      put(m.points->platform.first);
+      put(m.points->platform.second);
+      put(m.points->platform.third);
+      put(m.points->base.first);
+      put(m.points->base.second);
+      put(m.points->base.third);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace pkmcal

@@ -1,0 +1,24 @@
+# The built-in mechanism plugins. Each is written as an outside plugin would be: against the
+# public headers of pkmcal::framework only.
+add_library(pkmcal_mechanism_prs3
+  prs3/src/prs3_geometry.cpp
+  prs3/src/prs3_inverse_kinematics.cpp
+  prs3/src/prs3_mechanism.cpp
+)
+add_library(pkmcal::mechanism_prs3 ALIAS pkmcal_mechanism_prs3)
+target_include_directories(pkmcal_mechanism_prs3 PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/prs3/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(pkmcal_mechanism_prs3
+  PUBLIC pkmcal::framework
+  PRIVATE fmt::fmt pkmcal_warnings)
+
+# Registers every built-in mechanism with a registry (explicitly: no static initialisers).
+add_library(pkmcal_mechanisms src/builtin_mechanisms.cpp)
+add_library(pkmcal::mechanisms ALIAS pkmcal_mechanisms)
+target_include_directories(pkmcal_mechanisms PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(pkmcal_mechanisms
+  PUBLIC pkmcal::framework
+  PRIVATE pkmcal::mechanism_prs3 pkmcal_warnings)

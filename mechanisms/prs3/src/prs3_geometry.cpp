@@ -1,0 +1,113 @@
+#include "pkmcal/mechanisms/prs3/prs3_geometry.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace pkmcal::prs3 {
+
+Eigen::Vector3d RadialAxis(int limb_index) {
+  const double theta = 2.0 * limb_index * M_PI / 3.0;
+  return {std::cos(theta), std::sin(theta), 0.0};
+}
+
+Eigen::Vector3d RevoluteAxis(int limb_index) {
+  const double theta = 2.0 * limb_index * M_PI / 3.0;
+  return {-std::sin(theta), std::cos(theta), 0.0};
+}
+
+Prs3Geometry NominalGeometry(const Prs3Design& design) {
+  Prs3Geometry geometry;
+  for (int i = 0; i < 3; ++i) {
+    Prs3Limb& limb = geometry.limbs[i];
+    limb.n = RevoluteAxis(i);
+    limb.d = 0.0;
+    limb.s = design.platform_radius * RadialAxis(i);
+    limb.Q = design.base_radius * RadialAxis(i) + design.home_height * Eigen::Vector3d::UnitZ();
+    limb.qhat = Eigen::Vector3d::UnitZ();
+    limb.l = design.link_length;
+  }
+  return geometry;
+}
+
+namespace {
+
+double Positive(const ModelNode& node, const char* key) {
+  const ModelNode value = node.Child(key);
+  const double x = value.AsNumber();
+  if (!(x > 0.0)) value.Fail(fmt::format("must be positive (metres), is {}", x));
+  return x;
+}
+
+Eigen::Vector3d UnitVector(const ModelNode& node, const char* key) {
+  const ModelNode value = node.Child(key);
+  const Eigen::Vector3d v = value.AsVector3();
+  const double norm = v.norm();
+  if (!(std::abs(norm - 1.0) <= 1e-6)) {
+    value.Fail(fmt::format("must be a unit vector, has norm {:.9g}", norm));
+  }
+  return v / norm;
+}
+
+}  // namespace
+
+Prs3Design ReadDesign(const ModelNode& nominal) {
+  Prs3Design design;
+  design.base_radius = Positive(nominal, "base_radius");
+  design.platform_radius = Positive(nominal, "platform_radius");
+  design.link_length = Positive(nominal, "link_length");
+  design.home_height = nominal.Number("home_height");
+  if (!(design.link_length > std::abs(design.base_radius - design.platform_radius))) {
+    nominal.Child("link_length")
+        .Fail(fmt::format("a link of {} m cannot span the {} m between slider and joint",
+                          design.link_length,
+                          std::abs(design.base_radius - design.platform_radius)));
+  }
+  return design;
+}
+
+void WriteDesign(const Prs3Design& design, ModelWriter& nominal) {
+  nominal.Set("base_radius", design.base_radius);
+  nominal.Set("platform_radius", design.platform_radius);
+  nominal.Set("link_length", design.link_length);
+  nominal.Set("home_height", design.home_height);
+}
+
+Prs3Geometry ReadGeometry(const ModelNode& identified) {
+  const ModelNode limbs = identified.Child("limbs");
+  if (limbs.Size() != 3) {
+    limbs.Fail(fmt::format("the 3-PRS has 3 limbs, found {}", limbs.Size()));
+  }
+  Prs3Geometry geometry;
+  for (int i = 0; i < 3; ++i) {
+    const ModelNode node = limbs.Element(i);
+    Prs3Limb& limb = geometry.limbs[i];
+    limb.n = UnitVector(node, "n");
+    limb.d = node.Number("d");
+    limb.s = node.Vector3("s");
+    limb.Q = node.Vector3("Q");
+    limb.qhat = UnitVector(node, "qhat");
+    limb.l = Positive(node, "l");
+    if (std::abs(limb.n.dot(limb.qhat)) > 0.5) {
+      node.Child("qhat").Fail(
+          fmt::format("the slider direction is far out of the limb plane (n.qhat = {:.3g})",
+                      limb.n.dot(limb.qhat)));
+    }
+  }
+  return geometry;
+}
+
+void WriteGeometry(const Prs3Geometry& geometry, ModelWriter& identified) {
+  for (const Prs3Limb& limb : geometry.limbs) {
+    ModelWriter node;
+    node.Set("n", limb.n);
+    node.Set("d", limb.d);
+    node.Set("s", limb.s);
+    node.Set("Q", limb.Q);
+    node.Set("qhat", limb.qhat);
+    node.Set("l", limb.l);
+    identified.Append("limbs", std::move(node));
+  }
+}
+
+}  // namespace pkmcal::prs3

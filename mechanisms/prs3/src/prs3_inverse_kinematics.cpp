@@ -1,0 +1,128 @@
+#include "pkmcal/mechanisms/prs3/prs3_inverse_kinematics.h"
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "pkmcal/framework/rotation.h"
+
+namespace pkmcal::prs3 {
+namespace {
+
+// The nominal parasitic rotation, the seed's Eq. (5) first line (its arctan is atan2 here:
+// cos a + cos b > 0 on the workspace).
+double NominalGamma(double alpha, double beta) {
+  return std::atan2(-std::sin(alpha) * std::sin(beta), std::cos(alpha) + std::cos(beta));
+}
+
+}  // namespace
+
+NominalInverseKinematicsResult NominalInverseKinematics(const Prs3Design& design, double alpha,
+                                                        double beta, double z) {
+  NominalInverseKinematicsResult result;
+  const double gamma = NominalGamma(alpha, beta);
+  const Eigen::Matrix3d R = RotationFromEulerUVW(alpha, beta, gamma);
+  // Eq. (5), second line, with the sign of seed-notes item 2: v~_i^T [x, y] = -v_i^T R s_i.
+  Eigen::Matrix2d V;
+  Eigen::Vector2d rhs;
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector3d v = RevoluteAxis(i);
+    V.row(i) << v.x(), v.y();
+    rhs[i] = -v.dot(R * (design.platform_radius * RadialAxis(i)));
+  }
+  const Eigen::Vector2d xy = V.inverse() * rhs;
+  result.pose.rotation = R;
+  result.pose.position = {xy.x(), xy.y(), z};
+  // Eq. (7): the slider height q' = -w.(r_P - r_S) - sqrt(l^2 - |r_P - r_S|^2 + (w.(r_P -
+  // r_S))^2), where the seed's q' is home_height + q.
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d r_S = result.pose.Apply(design.platform_radius * RadialAxis(i));
+    const Eigen::Vector3d r_P = design.base_radius * RadialAxis(i);
+    const Eigen::Vector3d e = r_P - r_S;
+    const double along = e.z();
+    const double discriminant =
+        design.link_length * design.link_length - e.squaredNorm() + along * along;
+    if (discriminant < 0.0) {
+      result.failure = fmt::format("limb {}: the link cannot reach the spherical joint "
+                                   "(short by {:.3g} m)",
+                                   i + 1, std::sqrt(e.squaredNorm() - along * along) -
+                                              design.link_length);
+      return result;
+    }
+    result.inputs[i] = -along - std::sqrt(discriminant) - design.home_height;
+  }
+  result.ok = true;
+  return result;
+}
+
+std::optional<Pose> ParasiticMotion(const Prs3Geometry& geometry, double alpha, double beta,
+                                    double z, std::string* why) {
+  // Eq. (18): per limb, a_i cos g + b_i sin g + n_i1 x + n_i2 y = e_i, with n'_i = R_ab^T n_i.
+  const Eigen::Matrix3d R_ab = RotationFromEulerUVW(alpha, beta, 0.0);
+  Eigen::Vector3d a, b, e;
+  Eigen::Matrix<double, 3, 2> N;
+  for (int i = 0; i < 3; ++i) {
+    const Prs3Limb& limb = geometry.limbs[i];
+    const Eigen::Vector3d n_prime = R_ab.transpose() * limb.n;
+    a[i] = n_prime.x() * limb.s.x() + n_prime.y() * limb.s.y();
+    b[i] = n_prime.y() * limb.s.x() - n_prime.x() * limb.s.y();
+    e[i] = limb.d - n_prime.z() * limb.s.z() - limb.n.z() * z;
+    N.row(i) << limb.n.x(), limb.n.y();
+  }
+  // lambda is orthogonal to both columns of N: lambda^T (Eq. 18) eliminates x and y (Eq. 19).
+  Eigen::Vector3d lambda = N.col(0).cross(N.col(1));
+  if (lambda.norm() < 1e-9) {
+    if (why) *why = "the limb planes' horizontal normals are parallel: gamma is undetermined";
+    return std::nullopt;
+  }
+  lambda.normalize();
+  const double A = lambda.dot(a), B = lambda.dot(b), D = lambda.dot(e);
+  const double radius = std::hypot(A, B);
+  if (!(std::abs(D) <= radius)) {
+    if (why) {
+      *why = fmt::format("no platform rotation gamma satisfies the limb planes at alpha={}, "
+                         "beta={}, z={}",
+                         alpha, beta, z);
+    }
+    return std::nullopt;
+  }
+  // A cos g + B sin g = radius cos(g - phi) = D: two roots; take the one nearest the nominal
+  // gamma (seed-notes item 4: the printed arcsin form picks a root by the sign of lambda).
+  const double phi = std::atan2(B, A);
+  const double half_gap = std::acos(std::clamp(D / radius, -1.0, 1.0));
+  const double nominal = NominalGamma(alpha, beta);
+  const double g1 = WrapAngle(phi + half_gap), g2 = WrapAngle(phi - half_gap);
+  const double gamma =
+      std::abs(WrapAngle(g1 - nominal)) <= std::abs(WrapAngle(g2 - nominal)) ? g1 : g2;
+  // x, y from the three plane constraints, consistent after gamma: least squares via QR.
+  const Eigen::Vector3d rhs = e - a * std::cos(gamma) - b * std::sin(gamma);
+  const Eigen::Vector2d xy = N.colPivHouseholderQr().solve(rhs);
+  Pose pose;
+  pose.rotation = RotationFromEulerUVW(alpha, beta, gamma);
+  pose.position = {xy.x(), xy.y(), z};
+  return pose;
+}
+
+InverseKinematicsResult SliderInputs(const Prs3Geometry& geometry, const Pose& pose) {
+  InverseKinematicsResult result;
+  result.inputs.resize(3);
+  for (int i = 0; i < 3; ++i) {
+    const Prs3Limb& limb = geometry.limbs[i];
+    const Eigen::Vector3d e = pose.Apply(limb.s) - limb.Q;  // r_S - r_Q
+    const double along = limb.qhat.dot(e);
+    const double discriminant = limb.l * limb.l - e.squaredNorm() + along * along;
+    if (discriminant < 0.0) {
+      result.failure = fmt::format(
+          "limb {}: the link cannot reach the spherical joint (short by {:.3g} m)", i + 1,
+          std::sqrt(e.squaredNorm() - along * along) - limb.l);
+      return result;
+    }
+    // Eq. (21) with -sqrt (seed-notes item 3): the link reaches up from the slider.
+    result.inputs[i] = along - std::sqrt(discriminant);
+  }
+  result.ok = true;
+  return result;
+}
+
+}  // namespace pkmcal::prs3
