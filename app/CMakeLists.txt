@@ -5,6 +5,7 @@ add_executable(pkmcal
   command_support.cpp
   validate_command.cpp
   kinematics_commands.cpp
+  simulate_command.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms

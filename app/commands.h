@@ -28,3 +28,21 @@ struct InverseOptions {
 int RunInverse(const MechanismRegistry& registry, const InverseOptions& options);
 
 }  // namespace pkmcal::app
+
+namespace pkmcal::app {
+
+struct SimulateOptions {
+  std::string model, out, split_out, truth_out, form = "pose";
+  int grid = 6;
+  double range = -1.0;  // < 0: the mechanism's default
+  double noise = 0.0, perturb = 0.0;
+  unsigned long long seed = 1;
+};
+int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& options);
+
+struct InitOptions {
+  std::string mechanism, out;
+};
+int RunInit(const MechanismRegistry& registry, const InitOptions& options);
+
+}  // namespace pkmcal::app

@@ -70,6 +70,48 @@ int main(int argc, char** argv) {
     run = [&](const auto& r) { return app::RunInverse(r, inverse); };
   });
 
+  app::SimulateOptions simulate;
+  CLI::App* sim_cmd = app.add_subcommand(
+      "simulate", "Simulated tracker measurements of a machine on a grid of inputs");
+  sim_cmd->add_option("--model", simulate.model, "Model file (JSON)")->required();
+  sim_cmd->add_option("--out", simulate.out, "Measurement file to write (CSV)")->required();
+  sim_cmd->add_option("--grid", simulate.grid, "Levels per actuator (N^k configurations)")
+      ->capture_default_str();
+  sim_cmd->add_option("--range", simulate.range,
+                      "Half-range A of every input, over [-A, A] (m or rad; default: the "
+                      "mechanism's)");
+  sim_cmd->add_option("--noise", simulate.noise,
+                      "Standard deviation of the noise on each reflector coordinate (m)")
+      ->capture_default_str();
+  sim_cmd->add_option("--form", simulate.form, "pose or points")->capture_default_str();
+  sim_cmd->add_option("--perturb", simulate.perturb,
+                      "Measure a machine with manufacturing errors of about this size (m), "
+                      "reflector frames offset as on a real machine");
+  sim_cmd->add_option("--truth-out", simulate.truth_out,
+                      "Write the true machine in the data's frames (model file)");
+  sim_cmd->add_option("--split-out", simulate.split_out,
+                      "Checkerboard split: odd grid cells here, even ones in --out");
+  sim_cmd->add_option("--seed", simulate.seed, "Seed of every random draw")->capture_default_str();
+  sim_cmd->callback([&] { run = [&](const auto& r) { return app::RunSimulate(r, simulate); }; });
+
+  app::InitOptions init;
+  CLI::App* init_cmd = app.add_subcommand(
+      "init", "Write the nominal model file of a registered mechanism with its defaults");
+  init_cmd->add_option("mechanism", init.mechanism, "Registered mechanism name")->required();
+  init_cmd->add_option("--out", init.out, "Model file to write (JSON)")->required();
+  init_cmd->callback([&] { run = [&](const auto& r) { return app::RunInit(r, init); }; });
+
+  // CLI11 reports an unknown command as "A subcommand is required": name it instead.
+  std::string names;
+  bool known = false;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+    known |= argc > 1 && sub->get_name() == argv[1];
+  }
+  if (argc > 1 && argv[1][0] != '-' && !known) {
+    return Fail(2, fmt::format("unknown command '{}' (commands: {})", argv[1], names));
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

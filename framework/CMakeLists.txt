@@ -13,6 +13,7 @@ add_library(pkmcal_framework
   src/mechanism_registry.cpp
   src/forward_kinematics.cpp
   src/pose_error.cpp
+  src/simulation.cpp
 )
 add_library(pkmcal::framework ALIAS pkmcal_framework)
 target_include_directories(pkmcal_framework PUBLIC

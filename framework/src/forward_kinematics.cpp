@@ -38,11 +38,14 @@ ForwardKinematicsResult SolveForwardKinematics(const Mechanism& mechanism,
       result.status = ForwardKinematicsStatus::kNotConverged;
       return result;
     }
-    if (result.residual_norm <= options.residual_tolerance ||
-        (small_step && result.residual_norm <= 1e-9)) {
-      result.status = mechanism.InWorkingAssemblyMode(inputs, result.pose)
-                          ? ForwardKinematicsStatus::kConverged
-                          : ForwardKinematicsStatus::kOtherAssemblyMode;
+    if (result.residual_norm <= options.exact_residual || small_step) {
+      if (result.residual_norm > options.accepted_residual) {
+        result.status = ForwardKinematicsStatus::kNotConverged;
+      } else {
+        result.status = mechanism.InWorkingAssemblyMode(inputs, result.pose)
+                            ? ForwardKinematicsStatus::kConverged
+                            : ForwardKinematicsStatus::kOtherAssemblyMode;
+      }
       return result;
     }
     if (result.iterations >= options.max_iterations) {

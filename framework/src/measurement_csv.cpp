@@ -127,7 +127,7 @@ class Parser {
     }
     *form = any_pose ? MeasurementForm::kPose : MeasurementForm::kPoints;
     auto require = [&](const std::string& name) {
-      if (!seen.count(name)) Fail(line_number, 0, fmt::format("missing column '{}'", name));
+      if (!seen.count(name)) Fail(line_number, 1, fmt::format("missing column '{}'", name));
     };
     for (int i = 1; i <= num_actuators_; ++i) require(fmt::format("q{}", i));
     if (*form == MeasurementForm::kPose) {
@@ -276,15 +276,15 @@ std::string FormatMeasurementCsv(const MeasurementSet& set,
   }
   out += "\n";
   auto put = [&out](const Eigen::Vector3d& v) {
-    out += fmt::format(",{:.17g},{:.17g},{:.17g}", v.x(), v.y(), v.z());
+    out += fmt::format(",{},{},{}", v.x(), v.y(), v.z());
   };
   for (const Measurement& m : set.rows) {
     out += m.id;
-    for (int i = 0; i < m.inputs.size(); ++i) out += fmt::format(",{:.17g}", m.inputs[i]);
+    for (int i = 0; i < m.inputs.size(); ++i) out += fmt::format(",{}", m.inputs[i]);
     if (set.form == MeasurementForm::kPose) {
       put(m.pose.position);
       const Eigen::Vector4d q = QuaternionFromRotation(m.pose.rotation);
-      out += fmt::format(",{:.17g},{:.17g},{:.17g},{:.17g}", q[0], q[1], q[2], q[3]);
+      out += fmt::format(",{},{},{},{}", q[0], q[1], q[2], q[3]);
     } else {
       if (!m.points) throw Error("points form requested for a row without reflector points");
       put(m.points->platform.first);

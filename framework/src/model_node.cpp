@@ -152,9 +152,11 @@ std::string ModelNode::Where() const {
   return FormatLocation(document_->source, line, column) + path_;
 }
 
-void ModelNode::Fail(const std::string& what) const {
-  throw InvalidValueError(Where() + ": " + what);
+std::string ModelNode::Describe(const std::string& what) const {
+  return path_.empty() ? Where() + what : Where() + ": " + what;
 }
+
+void ModelNode::Fail(const std::string& what) const { throw InvalidValueError(Describe(what)); }
 
 bool ModelNode::IsObject() const { return Json(value_).is_object(); }
 bool ModelNode::IsArray() const { return Json(value_).is_array(); }
@@ -165,11 +167,11 @@ bool ModelNode::Has(std::string_view key) const {
 
 ModelNode ModelNode::Child(std::string_view key) const {
   if (!IsObject()) {
-    throw InputError(Where() + fmt::format(": expected an object, found {}", TypeName(Json(value_))));
+    throw InputError(Describe(fmt::format("expected an object, found {}", TypeName(Json(value_)))));
   }
   const auto it = Json(value_).find(key);
   if (it == Json(value_).end()) {
-    throw InputError(Where() + fmt::format(": missing key '{}'", key));
+    throw InputError(Describe(fmt::format("missing key '{}'", key)));
   }
   std::vector<std::string> tokens = tokens_;
   tokens.emplace_back(key);
@@ -179,14 +181,14 @@ ModelNode ModelNode::Child(std::string_view key) const {
 
 int ModelNode::Size() const {
   if (!IsArray()) {
-    throw InputError(Where() + fmt::format(": expected an array, found {}", TypeName(Json(value_))));
+    throw InputError(Describe(fmt::format("expected an array, found {}", TypeName(Json(value_)))));
   }
   return static_cast<int>(Json(value_).size());
 }
 
 ModelNode ModelNode::Element(int index) const {
   if (index < 0 || index >= Size()) {
-    throw InputError(Where() + fmt::format(": has no element {}", index + 1));
+    throw InputError(Describe(fmt::format("has no element {}", index + 1)));
   }
   std::vector<std::string> tokens = tokens_;
   tokens.push_back(std::to_string(index));
@@ -197,17 +199,17 @@ ModelNode ModelNode::Element(int index) const {
 double ModelNode::AsNumber() const {
   const nlohmann::json& j = Json(value_);
   if (!j.is_number()) {
-    throw InputError(Where() + fmt::format(": expected a number, found {}", TypeName(j)));
+    throw InputError(Describe(fmt::format("expected a number, found {}", TypeName(j))));
   }
   const double value = j.get<double>();
-  if (!std::isfinite(value)) throw InputError(Where() + ": non-finite number");
+  if (!std::isfinite(value)) throw InputError(Describe("non-finite number"));
   return value;
 }
 
 Eigen::Vector3d ModelNode::AsVector3() const {
   const nlohmann::json& j = Json(value_);
   if (!j.is_array() || j.size() != 3) {
-    throw InputError(Where() + ": expected an array of 3 numbers");
+    throw InputError(Describe("expected an array of 3 numbers"));
   }
   return {Element(0).AsNumber(), Element(1).AsNumber(), Element(2).AsNumber()};
 }
@@ -215,7 +217,7 @@ Eigen::Vector3d ModelNode::AsVector3() const {
 std::string ModelNode::AsString() const {
   const nlohmann::json& j = Json(value_);
   if (!j.is_string()) {
-    throw InputError(Where() + fmt::format(": expected a string, found {}", TypeName(j)));
+    throw InputError(Describe(fmt::format("expected a string, found {}", TypeName(j))));
   }
   return j.get<std::string>();
 }

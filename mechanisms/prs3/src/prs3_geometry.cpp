@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "pkmcal/framework/pose.h"
+
 namespace pkmcal::prs3 {
 
 Eigen::Vector3d RadialAxis(int limb_index) {
@@ -108,6 +110,41 @@ void WriteGeometry(const Prs3Geometry& geometry, ModelWriter& identified) {
     node.Set("l", limb.l);
     identified.Append("limbs", std::move(node));
   }
+}
+
+Prs3Geometry PerturbGeometry(const Prs3Geometry& geometry, double scale, RandomStream& random) {
+  const double angle = scale / 0.3;
+  auto uniform = [&random](double size) { return random.Uniform(-size, size); };
+  Prs3Geometry perturbed = geometry;
+  for (Prs3Limb& limb : perturbed.limbs) {
+    const Eigen::Vector3d along = (limb.qhat - limb.qhat.dot(limb.n) * limb.n).normalized();
+    const Eigen::Vector3d across = limb.n.cross(along);
+    limb.n = (ExpRotation(uniform(angle) * along + uniform(angle) * across) * limb.n).normalized();
+    limb.d += uniform(scale);
+    limb.s += Eigen::Vector3d(uniform(scale / 2), uniform(scale / 2), uniform(scale / 2));
+    limb.Q += Eigen::Vector3d(uniform(scale), uniform(scale), uniform(scale));
+    limb.Q -= (limb.n.dot(limb.Q) - limb.d) * limb.n;  // the revolute point lies in the plane
+    const Eigen::Vector3d in_plane = (limb.qhat - limb.qhat.dot(limb.n) * limb.n).normalized();
+    limb.qhat = (ExpRotation(uniform(angle) * limb.n) * in_plane).normalized();
+    limb.l += uniform(scale / 2);
+  }
+  return perturbed;
+}
+
+Prs3Geometry ReExpressGeometry(const Prs3Geometry& geometry, const Pose& base_frame,
+                               const Pose& tool_frame) {
+  const Pose base_inverse = base_frame.Inverse();
+  const Pose tool_inverse = tool_frame.Inverse();
+  Prs3Geometry result = geometry;
+  for (Prs3Limb& limb : result.limbs) {
+    // n.x = d with x = Rb x' + pb  <=>  (Rb^T n).x' = d - n.pb
+    limb.d -= limb.n.dot(base_frame.position);
+    limb.n = base_inverse.rotation * limb.n;
+    limb.Q = base_inverse.Apply(limb.Q);
+    limb.qhat = base_inverse.rotation * limb.qhat;
+    limb.s = tool_inverse.Apply(limb.s);
+  }
+  return result;
 }
 
 }  // namespace pkmcal::prs3

@@ -97,6 +97,27 @@ void Prs3Mechanism::WriteIdentified(ModelWriter& identified) const {
   WriteGeometry(geometry_, identified);
 }
 
+std::unique_ptr<Mechanism> Prs3Mechanism::ReExpressed(const Pose& base_frame,
+                                                      const Pose& tool_frame) const {
+  return std::make_unique<Prs3Mechanism>(ReExpressGeometry(geometry_, base_frame, tool_frame));
+}
+
+std::unique_ptr<Mechanism> Prs3Mechanism::Perturbed(double scale, RandomStream& random) const {
+  return std::make_unique<Prs3Mechanism>(PerturbGeometry(geometry_, scale, random));
+}
+
+double Prs3Mechanism::PlatformRadius() const {
+  double sum = 0.0;
+  for (const Prs3Limb& limb : geometry_.limbs) sum += limb.s.head<2>().norm();
+  return sum / 3.0;
+}
+
+double Prs3Mechanism::BaseRadius() const {
+  double sum = 0.0;
+  for (const Prs3Limb& limb : geometry_.limbs) sum += limb.Q.head<2>().norm();
+  return sum / 3.0;
+}
+
 MechanismType Prs3MechanismType() {
   MechanismType type;
   type.name = kMechanismName;

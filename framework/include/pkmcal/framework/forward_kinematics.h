@@ -11,10 +11,13 @@ namespace pkmcal {
 
 struct ForwardKinematicsOptions {
   int max_iterations = 50;
-  /// Converged when the largest closure residual is at most this (metres)...
-  double residual_tolerance = 1e-12;
-  /// ...or the largest Newton step component at most this (m or rad) with residual <= 1e-9.
-  double step_tolerance = 1e-14;
+  /// Newton stops when the largest step component falls to this (m or rad), or the largest
+  /// closure residual to `exact_residual` (m): quadratic convergence then leaves the pose
+  /// exact to round-off.
+  double step_tolerance = 1e-13;
+  double exact_residual = 1e-15;
+  /// A stop counts as converged when the largest closure residual is at most this (m).
+  double accepted_residual = 1e-10;
 };
 
 enum class ForwardKinematicsStatus {

@@ -8,12 +8,14 @@
 // pose coordinates are independent and computes the dependent ones (parasitic motion).
 
 #include <Eigen/Core>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "pkmcal/framework/model_writer.h"
 #include "pkmcal/framework/pose.h"
+#include "pkmcal/framework/random_stream.h"
 
 namespace pkmcal {
 
@@ -65,6 +67,20 @@ class Mechanism {
 
   /// Writes the geometry in the mechanism's `identified` schema (contract section 2).
   virtual void WriteIdentified(ModelWriter& identified) const = 0;
+
+  /// The same physical machine described in other frames: `base_frame` is the new {S} given
+  /// in the current {S}, `tool_frame` the new {T} given in the current {T}. Poses T of the
+  /// old description become base_frame^-1 T tool_frame.
+  virtual std::unique_ptr<Mechanism> ReExpressed(const Pose& base_frame,
+                                                 const Pose& tool_frame) const = 0;
+
+  /// A machine whose every geometric parameter differs from this one's by a manufacturing
+  /// error of about `scale` metres (angles about scale / 0.3 rad), drawn from `random`.
+  virtual std::unique_ptr<Mechanism> Perturbed(double scale, RandomStream& random) const = 0;
+
+  /// Typical radii of the platform and base (m): where a simulator puts the reflectors.
+  virtual double PlatformRadius() const = 0;
+  virtual double BaseRadius() const = 0;
 };
 
 }  // namespace pkmcal

@@ -44,6 +44,8 @@ class ModelNode {
 
   /// "FILE:LINE:COL: PATH" of this value (for messages).
   std::string Where() const;
+  /// "FILE:LINE:COL: PATH: what" (no path for the file's root).
+  std::string Describe(const std::string& what) const;
 
  private:
   friend struct detail::ModelDocument;

@@ -14,6 +14,8 @@
 
 #include "pkmcal/framework/model_node.h"
 #include "pkmcal/framework/model_writer.h"
+#include "pkmcal/framework/pose.h"
+#include "pkmcal/framework/random_stream.h"
 
 namespace pkmcal::prs3 {
 
@@ -53,5 +55,16 @@ void WriteDesign(const Prs3Design& design, ModelWriter& nominal);
 /// positive l.
 Prs3Geometry ReadGeometry(const ModelNode& identified);
 void WriteGeometry(const Prs3Geometry& geometry, ModelWriter& identified);
+
+/// Manufacturing errors of about `scale` metres: each plane turned by up to scale/0.3 rad
+/// about two in-plane axes and shifted by up to scale; s by up to scale/2 per coordinate;
+/// Q by up to scale, kept in its plane; qhat kept in the plane, turned in it by up to
+/// scale/0.3 rad; l by up to scale/2. Uniform draws from `random`.
+Prs3Geometry PerturbGeometry(const Prs3Geometry& geometry, double scale, RandomStream& random);
+
+/// The same machine with {S} replaced by `base_frame` (given in {S}) and {T} by `tool_frame`
+/// (given in {T}).
+Prs3Geometry ReExpressGeometry(const Prs3Geometry& geometry, const Pose& base_frame,
+                               const Pose& tool_frame);
 
 }  // namespace pkmcal::prs3

@@ -20,7 +20,7 @@ class Prs3Mechanism final : public Mechanism {
   int num_actuators() const override { return 3; }
   /// c_i = n_i.(R s_i + p) - d_i (Eq. 17) and c_{3+i} = |R s_i + p - Q_i - q_i qhat_i| - l_i.
   void EvaluateClosure(const Eigen::VectorXd& inputs, const Pose& pose, Vector6d* c,
-                       const ClosureJacobians& jacobians) const override;
+                       const ClosureJacobians& jacobians = {}) const override;
   /// Each spherical joint placed above its slider as if the platform were level, then the
   /// rigid fit (Kabsch) of the s_i to those points: links up, platform up.
   Pose InitialGuess(const Eigen::VectorXd& inputs) const override;
@@ -32,6 +32,13 @@ class Prs3Mechanism final : public Mechanism {
                                    std::string* why) const override;
   InverseKinematicsResult InverseKinematics(const Pose& pose) const override;
   void WriteIdentified(ModelWriter& identified) const override;
+  std::unique_ptr<Mechanism> ReExpressed(const Pose& base_frame,
+                                         const Pose& tool_frame) const override;
+  std::unique_ptr<Mechanism> Perturbed(double scale, RandomStream& random) const override;
+  /// Mean distance of the spherical joints from the tool frame's w axis.
+  double PlatformRadius() const override;
+  /// Mean distance of the sliders' revolute points from the base frame's z axis.
+  double BaseRadius() const override;
 
  private:
   Prs3Geometry geometry_;

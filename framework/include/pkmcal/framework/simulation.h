@@ -1,0 +1,61 @@
+#pragma once
+// Simulated measurements of a machine with a laser tracker, as in the seed's Section 4:
+// three reflectors on the platform, three on the base, Gaussian noise on every reflector
+// coordinate, frames from the reflectors by Eqs. (22)-(23).
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "pkmcal/framework/measurement.h"
+#include "pkmcal/framework/mechanism.h"
+#include "pkmcal/framework/pose.h"
+#include "pkmcal/framework/random_stream.h"
+#include "pkmcal/framework/reflector_frame.h"
+
+namespace pkmcal {
+
+/// Where the reflectors are: platform ones in the machine's {T}, base ones in its {S}, and
+/// the machine's {S} in the tracker frame.
+struct ReflectorLayout {
+  ReflectorTriangle platform_in_tool;
+  ReflectorTriangle base_in_base;
+  Pose base_in_tracker;
+};
+
+/// An equilateral triangle of circumradius `radius` in the xy plane of its frame, first point
+/// on the x axis, counter-clockwise: its Eq. (23) frame is that frame itself.
+ReflectorTriangle CanonicalTriangle(double radius);
+
+/// The layout whose reflector frames are the machine's own {T} and {S}: validating the
+/// machine on noise-free data then gives zero error. Tracker about 2 m away.
+ReflectorLayout CoincidentReflectorLayout(double platform_radius, double base_radius);
+
+/// A layout as on a real machine (the seed's Section 4): platform reflectors `height` above
+/// the tool frame's plane, a few mm off-centre and turned ~10 mrad about w; base reflectors
+/// a few mm and mrad off the base frame. Drawn from `random`.
+ReflectorLayout OffsetReflectorLayout(double platform_radius, double base_radius, double height,
+                                      RandomStream& random);
+
+/// The Eq. (23) frames of a layout's triangles, in {T} and {S}: the data's frames.
+Pose PlatformReflectorFrame(const ReflectorLayout& layout);
+Pose BaseReflectorFrame(const ReflectorLayout& layout);
+
+/// All N^k grid points of k actuators with `levels` values each, evenly over [-range, range],
+/// in the seed's Eq. (24) order (the last actuator fastest). levels = 1 gives the centre.
+std::vector<Eigen::VectorXd> InputGrid(int num_actuators, int levels, double range);
+
+struct SimulationResult {
+  MeasurementSet data;  ///< rows with pose and reflector points (either form can be written)
+  int skipped = 0;      ///< configurations where forward kinematics failed (unreachable)
+};
+
+/// Measures `machine` (geometry in its joint frames {S}, {T}) at each input: forward
+/// kinematics, reflectors placed by `layout` in the tracker frame, `noise_sigma` metres of
+/// Gaussian noise on each coordinate, poses rebuilt by Eqs. (22)-(23). Row ids "n001"...
+/// number the configurations (1-based, skipped ones included).
+SimulationResult SimulateMeasurements(const Mechanism& machine,
+                                      const std::vector<Eigen::VectorXd>& inputs,
+                                      const ReflectorLayout& layout, double noise_sigma,
+                                      RandomStream& random);
+
+}  // namespace pkmcal

@@ -1,0 +1,642 @@
+#!/usr/bin/env bash
+# The pkmcal command line against its contract (docs: interface.md, sections 1-3).
+#
+#   bash tests/cli/cli_test.sh PATH_TO_PKMCAL DATA_DIR
+#
+# DATA_DIR holds nominal.json, truth-model.json, validate.csv (pose form) and
+# validate_points.csv (points form) of a 3-PRS. Every input the checks need is made from those
+# in a temporary folder, removed on exit. Prints "PASS name" or "FAIL name: details" per check
+# and ends with "N passed, M failed"; exits 0 iff every check passed.
+
+set -u
+
+if [ $# -ne 2 ]; then
+  echo "usage: bash $0 PATH_TO_PKMCAL DATA_DIR" >&2
+  exit 2
+fi
+PKMCAL=$1
+DATA=$2
+if [ ! -x "$PKMCAL" ]; then
+  echo "$0: $PKMCAL is not an executable" >&2
+  exit 2
+fi
+for f in nominal.json truth-model.json validate.csv validate_points.csv; do
+  if [ ! -r "$DATA/$f" ]; then
+    echo "$0: $DATA/$f is missing" >&2
+    exit 2
+  fi
+done
+command -v python3 >/dev/null || { echo "$0: python3 is needed" >&2; exit 2; }
+
+WORK=$(mktemp -d -t pkmcal-cli.XXXXXX) || exit 2
+trap 'rm -rf "$WORK"' EXIT
+OUT=$WORK/stdout
+ERR=$WORK/stderr
+NOMINAL=$DATA/nominal.json
+TRUTH=$DATA/truth-model.json
+
+# ---------------------------------------------------------------------------------------------
+# Reporting
+
+passed=0
+failed=0
+pass() {
+  echo "PASS $1"
+  passed=$((passed + 1))
+  # CLI_TEST_VERBOSE=1: also show what the command said on stderr.
+  if [ -n "${CLI_TEST_VERBOSE:-}" ] && [ -s "$ERR" ]; then echo "     stderr: $(stderr_text)"; fi
+}
+fail() { echo "FAIL $1: $2"; failed=$((failed + 1)); }
+
+# The last command's stderr, on one line, shortened.
+stderr_text() { tr '\n' '|' <"$ERR" | cut -c1-500; }
+
+# run COMMAND...: runs it, stdout in $OUT, stderr in $ERR, exit status in $STATUS.
+run() {
+  "$@" >"$OUT" 2>"$ERR"
+  STATUS=$?
+}
+
+# A regular expression (ERE) matching the text literally (for file names in patterns).
+re() { printf '%s' "$1" | sed 's/[][\.*^$+?(){}|]/\\&/g'; }
+
+# expect_fail STATUS NAME PATTERN... -- COMMAND...
+#   The command must exit with STATUS, print nothing on stdout and exactly one line on stderr,
+#   which matches every PATTERN (grep -E); a PATTERN "!RE" means the line must not match RE.
+expect_fail() {
+  local want=$1 name=$2
+  shift 2
+  local patterns=()
+  while [ $# -gt 0 ] && [ "$1" != "--" ]; do
+    patterns+=("$1")
+    shift
+  done
+  shift
+  run "$@"
+  local problems="" lines p
+  [ "$STATUS" -eq "$want" ] || problems+="exit status $STATUS, expected $want; "
+  lines=$(awk 'END { print NR }' "$ERR")
+  [ "$lines" -eq 1 ] || problems+="$lines lines on stderr, expected 1; "
+  [ -s "$OUT" ] && problems+="stdout is not empty; "
+  for p in "${patterns[@]}"; do
+    if [ "${p:0:1}" = "!" ]; then
+      grep -Eq -- "${p:1}" "$ERR" && problems+="stderr matches /${p:1}/; "
+    else
+      grep -Eq -- "$p" "$ERR" || problems+="stderr does not match /$p/; "
+    fi
+  done
+  if [ -z "$problems" ]; then
+    pass "$name"
+  else
+    fail "$name" "${problems}stderr: $(stderr_text)"
+  fi
+}
+
+# expect_ok NAME -- COMMAND...: exit status 0 and something on stdout. Returns 1 (after
+# reporting FAIL) otherwise.
+expect_ok() {
+  local name=$1
+  shift 2
+  run "$@"
+  if [ "$STATUS" -ne 0 ]; then
+    fail "$name" "exit status $STATUS, expected 0; stderr: $(stderr_text)"
+    return 1
+  elif [ ! -s "$OUT" ]; then
+    fail "$name" "nothing on stdout; stderr: $(stderr_text)"
+    return 1
+  fi
+  pass "$name"
+}
+
+# expect_json NAME PYTHON -- COMMAND...: the command exits 0 and its stdout is JSON `j` on
+# which the python code's asserts hold. The code may use near(actual, expected, tol, what),
+# and the dict `saved` of earlier save_json files (by name).
+expect_json() {
+  local name=$1 code=$2
+  shift 3
+  run "$@"
+  if [ "$STATUS" -ne 0 ]; then
+    fail "$name" "exit status $STATUS, expected 0; stderr: $(stderr_text)"
+    return 1
+  fi
+  local message
+  if message=$(python3 - "$OUT" "$code" "$WORK" 2>&1 <<'PYTHON'
+import glob, json, math, os, sys
+
+def near(actual, expected, tol, what):
+    if isinstance(expected, (list, tuple)):
+        assert isinstance(actual, list) and len(actual) == len(expected), \
+            f"{what}: {actual!r}, expected {len(expected)} numbers {list(expected)!r}"
+        for k, (a, e) in enumerate(zip(actual, expected)):
+            near(a, e, tol, f"{what}[{k}]")
+        return
+    assert isinstance(actual, (int, float)) and not isinstance(actual, bool), \
+        f"{what} = {actual!r} is not a number"
+    assert abs(actual - expected) <= tol, \
+        f"{what} = {actual!r}, expected {expected!r} within {tol:g}"
+
+saved = {os.path.basename(p)[:-len(".saved.json")]: json.load(open(p))
+         for p in glob.glob(os.path.join(sys.argv[3], "*.saved.json"))}
+try:
+    j = json.load(open(sys.argv[1]))
+except ValueError as e:
+    sys.exit(f"stdout is not one JSON value: {e}")
+try:
+    exec(sys.argv[2])
+except AssertionError as e:
+    sys.exit(str(e) or "assertion failed")
+except Exception as e:
+    sys.exit(f"{type(e).__name__}: {e}")
+PYTHON
+  ); then
+    pass "$name"
+  else
+    fail "$name" "$message"
+    return 1
+  fi
+}
+
+# save_json NAME: keeps the last command's stdout for later expect_json code as saved[NAME].
+save_json() { cp "$OUT" "$WORK/$1.saved.json"; }
+
+# ---------------------------------------------------------------------------------------------
+# Making CSV files
+
+# The line number of a CSV file's header (its first line neither blank nor a comment).
+header_line() { awk '!/^[ \t\r]*(#|$)/ { print NR; exit }' "$1"; }
+
+# field_index FILE NAME: the 1-based field number of column NAME in FILE's header.
+field_index() {
+  awk -F, -v L="$(header_line "$1")" -v name="$2" \
+    'NR == L { for (i = 1; i <= NF; i++) if ($i == name) { print i; exit } }' "$1"
+}
+
+# field_column FILE LINE K: the 1-based character column where field K of line LINE starts.
+field_column() {
+  awk -v L="$2" -v k="$3" \
+    'NR == L { n = split($0, f, ","); c = 1; for (i = 1; i < k; i++) c += length(f[i]) + 1; print c }' "$1"
+}
+
+# field_value FILE LINE NAME
+field_value() {
+  awk -F, -v L="$2" -v k="$(field_index "$1" "$3")" 'NR == L { print $k }' "$1"
+}
+
+# line_length FILE LINE
+line_length() { awk -v L="$2" 'NR == L { print length($0) }' "$1"; }
+
+# set_fields FILE LINE NAME=VALUE...: FILE with the named fields of line LINE replaced, on stdout.
+set_fields() {
+  local file=$1 line=$2 spec program="" name value
+  shift 2
+  for spec in "$@"; do
+    name=${spec%%=*}
+    value=${spec#*=}
+    program+="\$$(field_index "$file" "$name") = \"$value\"; "
+  done
+  awk -F, -v OFS=, -v L="$line" "NR == L { $program } { print }" "$file"
+}
+
+# drop_field FILE NAME: FILE without column NAME (header and data rows), on stdout.
+drop_field() {
+  awk -F, -v OFS=, -v H="$(header_line "$1")" -v k="$(field_index "$1" "$2")" \
+    'NR >= H && !/^[ \t]*(#|$)/ { s = ""; for (i = 1; i <= NF; i++) if (i != k) s = s (s == "" ? "" : OFS) $i; print s; next } { print }' "$1"
+}
+
+# append_column FILE NAME VALUE: FILE with a column NAME (VALUE in every row) added last.
+append_column() {
+  awk -v H="$(header_line "$1")" -v name="$2" -v value="$3" \
+    'NR == H { print $0 "," name; next } NR > H && !/^[ \t]*(#|$)/ { print $0 "," value; next } { print }' "$1"
+}
+
+# Two small good files: the comment lines and header of the example data and three data rows.
+# Faults go into the second data row, line $ROW.
+POSE=$WORK/pose.csv
+POINTS=$WORK/points.csv
+HL=$(header_line "$DATA/validate.csv")
+head -n $((HL + 3)) "$DATA/validate.csv" >"$POSE"
+HLP=$(header_line "$DATA/validate_points.csv")
+head -n $((HLP + 3)) "$DATA/validate_points.csv" >"$POINTS"
+ROW=$((HL + 2))
+ROWP=$((HLP + 2))
+
+# validate_fail NAME FILE PATTERN...: validating FILE on the nominal model fails with exit 1.
+validate_fail() {
+  local name=$1 file=$2
+  shift 2
+  expect_fail 1 "$name" "$@" -- "$PKMCAL" validate --model "$NOMINAL" --data "$file"
+}
+
+# validate_rows NAME FILE N: validating FILE on the nominal model succeeds with N poses.
+validate_rows() {
+  expect_json "$1" "assert j['poses'] == $3, f\"poses = {j['poses']}, expected $3\"
+assert j['fk_failures'] == 0, f\"fk_failures = {j['fk_failures']}\"" \
+    -- "$PKMCAL" validate --model "$NOMINAL" --data "$2" --json
+}
+
+# ---------------------------------------------------------------------------------------------
+echo "# 1. measurement files (interface.md section 1)"
+
+validate_rows "csv: the small pose-form file is accepted" "$POSE" 3
+validate_rows "csv: the small points-form file is accepted" "$POINTS" 3
+
+# Missing column: q2 dropped everywhere.
+F=$WORK/missing_column.csv
+drop_field "$POSE" q2 >"$F"
+validate_fail "csv: missing column q2" "$F" "$(re "$F"):$HL:[0-9]+:" "q2"
+F=$WORK/missing_column_qz.csv
+drop_field "$POSE" qz >"$F"
+validate_fail "csv: missing column qz" "$F" "$(re "$F"):$HL:[0-9]+:" "qz"
+F=$WORK/missing_column_n3z.csv
+drop_field "$POINTS" n3z >"$F"
+validate_fail "csv: missing column n3z (points form)" "$F" "$(re "$F"):$HLP:[0-9]+:" "n3z"
+
+# Unknown column: 'temp' appended.
+F=$WORK/unknown_column.csv
+append_column "$POSE" temp 20.5 >"$F"
+validate_fail "csv: unknown column" "$F" "$(re "$F"):$HL:$(($(line_length "$POSE" "$HL") + 2)):" "temp"
+# Names are case-sensitive: 'Q1' for 'q1'.
+F=$WORK/unknown_column_case.csv
+sed "${HL}s/,q1,/,Q1,/" "$POSE" >"$F"
+validate_fail "csv: column names are case-sensitive (Q1)" "$F" \
+  "$(re "$F"):$HL:$(field_column "$POSE" "$HL" "$(field_index "$POSE" q1)"):" "Q1"
+
+# Duplicated column: a second q2.
+F=$WORK/duplicated_column.csv
+append_column "$POSE" q2 0.0 >"$F"
+validate_fail "csv: duplicated column" "$F" "$(re "$F"):$HL:$(($(line_length "$POSE" "$HL") + 2)):" "q2"
+
+# One bad value in the second data row: the fault's line and column, and the column's name.
+# The column may be anywhere in the field (a blank field has no first character).
+bad_value() {  # bad_value NAME COLUMN VALUE
+  local f=$WORK/bad_value_$((++bad_values)).csv start columns k
+  set_fields "$POSE" "$ROW" "$2=$3" >"$f"
+  start=$(field_column "$f" "$ROW" "$(field_index "$f" "$2")")
+  columns=$start
+  for ((k = 1; k <= ${#3}; k++)); do columns+="|$((start + k))"; done
+  validate_fail "csv: $1" "$f" "$(re "$f"):$ROW:($columns):" "$2"
+}
+bad_values=0
+bad_value "empty value (q2)" q2 ""
+bad_value "blank value (q2 = two spaces)" q2 "  "
+bad_value "non-numeric value (qy = abc)" qy abc
+bad_value "non-numeric value (x = 0.01m, trailing unit)" x 0.01m
+bad_value "non-numeric value (z = 1.2.3)" z 1.2.3
+bad_value "non-finite value (q3 = nan)" q3 nan
+bad_value "non-finite value (qx = inf)" qx inf
+bad_value "non-finite value (y = -inf)" y -inf
+bad_value "non-finite value (q1 = 1e999)" q1 1e999
+
+# Wrong number of fields.
+F=$WORK/too_few_fields.csv
+sed "${ROW}s/,[^,]*\$//" "$POSE" >"$F"
+validate_fail "csv: a row with too few fields" "$F" "$(re "$F"):$ROW:[0-9]+:" "!$(re "$F"):$((ROW - 1))[:]"
+F=$WORK/too_many_fields.csv
+sed "${ROW}s/\$/,0.5/" "$POSE" >"$F"
+validate_fail "csv: a row with too many fields" "$F" \
+  "$(re "$F"):$ROW:$(($(line_length "$POSE" "$ROW") + 2)):"
+F=$WORK/too_few_fields_points.csv
+sed "${ROWP}s/,[^,]*,[^,]*\$//" "$POINTS" >"$F"
+validate_fail "csv: a row with too few fields (points form)" "$F" "$(re "$F"):$ROWP:[0-9]+:"
+
+# Pose form: both or neither.
+F=$WORK/both_forms.csv
+append_column "$POSE" m1x 1.0 >"$F"
+validate_fail "csv: both pose forms" "$F" "$(re "$F"):$HL:[0-9]+:"
+F=$WORK/both_forms_full.csv
+paste -d, <(tail -n +"$HL" "$POSE") <(tail -n +"$HLP" "$POINTS" | cut -d, -f5-) >"$F"
+validate_fail "csv: both pose forms (all columns of both)" "$F" "$(re "$F"):1:[0-9]+:"
+F=$WORK/neither_form.csv
+awk -F, -v OFS=, -v H="$HL" 'NR >= H { $0 = $1 OFS $2 OFS $3 OFS $4 } { print }' "$POSE" >"$F"
+validate_fail "csv: neither pose form" "$F" "$(re "$F"):$HL:[0-9]+:"
+
+# Bad quaternions.
+F=$WORK/quaternion_zero.csv
+set_fields "$POSE" "$ROW" qw=0 qx=0 qy=0 qz=0 >"$F"
+validate_fail "csv: bad quaternion (0,0,0,0)" "$F" "$(re "$F"):$ROW:[0-9]+:" "quaternion"
+F=$WORK/quaternion_two.csv
+set_fields "$POSE" "$ROW" qw=2 qx=0 qy=0 qz=0 >"$F"
+validate_fail "csv: bad quaternion (2,0,0,0)" "$F" "$(re "$F"):$ROW:[0-9]+:" "quaternion"
+
+# scale_quaternion FACTOR: $POSE with the second row's quaternion scaled by FACTOR, on stdout.
+scale_quaternion() {
+  local args=() c v
+  for c in qw qx qy qz; do
+    v=$(field_value "$POSE" "$ROW" "$c")
+    args+=("$c=$(awk -v v="$v" -v s="$1" 'BEGIN { printf "%.17g", v * s }')")
+  done
+  set_fields "$POSE" "$ROW" "${args[@]}"
+}
+F=$WORK/quaternion_off_2e-3.csv
+scale_quaternion 1.002 >"$F"
+validate_fail "csv: bad quaternion (norm 1.002)" "$F" "$(re "$F"):$ROW:[0-9]+:" "quaternion"
+F=$WORK/quaternion_off_5e-4.csv
+scale_quaternion 1.0005 >"$F"
+validate_rows "csv: quaternion with norm 1.0005 accepted" "$F" 3
+F=$WORK/quaternion_off_-5e-4.csv
+scale_quaternion 0.9995 >"$F"
+validate_rows "csv: quaternion with norm 0.9995 accepted" "$F" 3
+
+# Degenerate reflector triangles (points form).
+F=$WORK/coincident_platform.csv
+set_fields "$POINTS" "$ROWP" "m2x=$(field_value "$POINTS" "$ROWP" m1x)" \
+  "m2y=$(field_value "$POINTS" "$ROWP" m1y)" "m2z=$(field_value "$POINTS" "$ROWP" m1z)" >"$F"
+validate_fail "csv: degenerate platform triangle (M2 = M1)" "$F" "$(re "$F"):$ROWP:[0-9]+:" \
+  "platform|[Mm]1|[Mm]2" "degenerate|coincident|collinear"
+F=$WORK/collinear_base.csv
+n3=()
+for c in x y z; do
+  n3+=("n3$c=$(awk -v a="$(field_value "$POINTS" "$ROWP" "n1$c")" -v b="$(field_value "$POINTS" "$ROWP" "n2$c")" \
+    'BEGIN { printf "%.17g", 2 * b - a }')")
+done
+set_fields "$POINTS" "$ROWP" "${n3[@]}" >"$F"
+validate_fail "csv: collinear base triangle (N3 = 2 N2 - N1)" "$F" "$(re "$F"):$ROWP:[0-9]+:" \
+  "base|[Nn]1|[Nn]3" "degenerate|coincident|collinear"
+
+# No data rows.
+F=$WORK/header_only.csv
+head -n "$HL" "$POSE" >"$F"
+validate_fail "csv: header only, no data rows" "$F" "$(re "$F"): " "!$(re "$F"):[0-9]"
+F=$WORK/header_and_comments.csv
+{ head -n "$HL" "$POSE"; printf '# only a comment\n\n   \n'; } >"$F"
+validate_fail "csv: header, comments and blank lines, no data rows" "$F" "$(re "$F"): " \
+  "!$(re "$F"):[0-9]"
+F=$WORK/empty.csv
+: >"$F"
+validate_fail "csv: empty file" "$F" "$(re "$F"): " "!$(re "$F"):[0-9]"
+
+# Accepted: comments, blank lines, CRLF, column order, no id, no final newline.
+F=$WORK/comments_and_blanks.csv
+awk -v H="$HL" '{ print } NR == H + 1 { print ""; print "   # an indented comment, with commas,"; print " \t "; print "#"; }
+  END { print "# a last comment"; print "" }' "$POSE" | sed '1i\
+\
+# a first comment' >"$F"
+validate_rows "csv: comment lines and blank lines accepted" "$F" 3
+F=$WORK/crlf.csv
+sed 's/$/\r/' "$POSE" >"$F"
+validate_rows "csv: CRLF line ends accepted (pose form)" "$F" 3
+F=$WORK/crlf_points.csv
+sed 's/$/\r/' "$POINTS" >"$F"
+validate_rows "csv: CRLF line ends accepted (points form)" "$F" 3
+F=$WORK/crlf_comments.csv
+sed 's/$/\r/' "$WORK/comments_and_blanks.csv" >"$F"
+validate_rows "csv: CRLF with comment and blank lines accepted" "$F" 3
+F=$WORK/crlf_bad_value.csv
+set_fields "$POSE" "$ROW" "qy=abc" | sed 's/$/\r/' >"$F"
+validate_fail "csv: CRLF file, non-numeric value reported at its line and column" "$F" \
+  "$(re "$F"):$ROW:$(field_column "$POSE" "$ROW" "$(field_index "$POSE" qy)"):" "qy"
+F=$WORK/no_final_newline.csv
+printf '%s' "$(cat "$POSE")" >"$F"
+validate_rows "csv: no newline after the last row accepted" "$F" 3
+F=$WORK/no_id.csv
+drop_field "$POSE" id >"$F"
+validate_rows "csv: without the optional id column accepted" "$F" 3
+F=$WORK/reversed_columns.csv
+awk -F, -v OFS=, -v H="$HL" 'NR >= H { s = $NF; for (i = NF - 1; i >= 1; i--) s = s OFS $i; $0 = s } { print }' "$POSE" >"$F"
+expect_ok "csv: validate the small file" -- "$PKMCAL" validate --model "$NOMINAL" --data "$POSE" --json &&
+  save_json small
+expect_json "csv: column order is free (reversed columns, same errors)" "
+for key in ('position_error_m', 'orientation_error_rad', 'euler_error_rad'):
+    for s in ('mean', 'max'):
+        near(j[key][s], saved['small'][key][s], 1e-15, key + '.' + s)" \
+  -- "$PKMCAL" validate --model "$NOMINAL" --data "$F" --json
+
+# ---------------------------------------------------------------------------------------------
+echo "# 2. model files (interface.md section 2)"
+
+# edit_json IN OUT PYTHON: OUT = IN's JSON `m` after the python statements, indented by 2.
+edit_json() {
+  python3 - "$1" "$2" "$3" <<'PYTHON'
+import json, sys
+m = json.load(open(sys.argv[1]))
+exec(sys.argv[3])
+with open(sys.argv[2], "w") as f:
+    json.dump(m, f, indent=2)
+    f.write("\n")
+PYTHON
+}
+# line_of FILE TEXT [N]: the number of the N-th (default first) line of FILE holding TEXT.
+line_of() { grep -nF -- "$2" "$1" | sed -n "${3:-1}p" | cut -d: -f1; }
+
+fk_fail() {  # fk_fail STATUS NAME MODEL PATTERN...
+  local want=$1 name=$2 model=$3
+  shift 3
+  expect_fail "$want" "$name" "$@" -- "$PKMCAL" fk --model "$model" --q 0,0,0
+}
+
+expect_ok "model: nominal.json is read" -- "$PKMCAL" fk --model "$NOMINAL" --q 0,0,0
+expect_ok "model: truth-model.json (with identified) is read" -- "$PKMCAL" fk --model "$TRUTH" --q 0,0,0
+
+M=$WORK/syntax.json
+sed 's/\("base_radius": *\)[0-9.]*/\10.3.14/' "$NOMINAL" >"$M"
+fk_fail 1 "model: invalid JSON syntax" "$M" "$(re "$M"):$(line_of "$M" base_radius):[0-9]+:"
+M=$WORK/truncated.json
+head -c 40 "$NOMINAL" >"$M"
+fk_fail 1 "model: truncated JSON" "$M" "$(re "$M"):[0-9]+:[0-9]+:"
+M=$WORK/no_mechanism.json
+edit_json "$NOMINAL" "$M" 'del m["mechanism"]'
+fk_fail 1 "model: missing \"mechanism\"" "$M" "$(re "$M")" "mechanism"
+M=$WORK/unknown_mechanism.json
+edit_json "$NOMINAL" "$M" 'm["mechanism"] = "4-PRS"'
+fk_fail 2 "model: unknown mechanism (exit 2, lists 3-PRS)" "$M" "$(re "$M")" "4-PRS" "3-PRS"
+M=$WORK/no_nominal.json
+edit_json "$NOMINAL" "$M" 'del m["nominal"]'
+fk_fail 1 "model: missing \"nominal\"" "$M" "$(re "$M")" "nominal"
+M=$WORK/no_base_radius.json
+edit_json "$NOMINAL" "$M" 'del m["nominal"]["base_radius"]'
+fk_fail 1 "model: missing nominal.base_radius" "$M" "$(re "$M"):[0-9]+:[0-9]+:" "nominal.{0,20}base_radius"
+M=$WORK/no_home_height.json
+edit_json "$NOMINAL" "$M" 'del m["nominal"]["home_height"]'
+fk_fail 1 "model: missing nominal.home_height" "$M" "$(re "$M"):[0-9]+:[0-9]+:" "nominal.{0,20}home_height"
+M=$WORK/negative_base_radius.json
+edit_json "$NOMINAL" "$M" 'm["nominal"]["base_radius"] = -0.314'
+fk_fail 1 "model: negative base_radius" "$M" "$(re "$M"):$(line_of "$M" base_radius):[0-9]+:" \
+  "nominal\.base_radius"
+M=$WORK/string_base_radius.json
+edit_json "$NOMINAL" "$M" 'm["nominal"]["base_radius"] = "0.314"'
+fk_fail 1 "model: base_radius a string" "$M" "$(re "$M"):$(line_of "$M" base_radius):[0-9]+:" \
+  "nominal\.base_radius"
+M=$WORK/two_limbs.json
+edit_json "$TRUTH" "$M" 'm["identified"]["limbs"].pop()'
+fk_fail 1 "model: identified with 2 limbs" "$M" "$(re "$M"):[0-9]+:[0-9]+:" "identified\.limbs"
+M=$WORK/non_unit_n.json
+edit_json "$TRUTH" "$M" 'm["identified"]["limbs"][1]["n"] = [0.0, 2.0, 0.0]'
+fk_fail 1 "model: non-unit identified.limbs[2].n" "$M" \
+  "$(re "$M"):$(line_of "$M" '"n":' 2):[0-9]+:" "identified\.limbs\[2\]\.n([^a-z_]|$)"
+M=$WORK/no_limb_l.json
+edit_json "$TRUTH" "$M" 'del m["identified"]["limbs"][2]["l"]'
+fk_fail 1 "model: missing identified.limbs[3].l" "$M" "$(re "$M"):[0-9]+:[0-9]+:" \
+  "identified\.limbs\[3\].{0,20}([^a-z_]|^)l([^a-z_]|$)"
+M=$WORK/does_not_exist.json
+fk_fail 1 "model: nonexistent model file" "$M" "$(re "$M")"
+F=$WORK/does_not_exist.csv
+validate_fail "csv: nonexistent data file" "$F" "$(re "$F")"
+
+# ---------------------------------------------------------------------------------------------
+echo "# 3. command line (interface.md section 3)"
+
+usage_fail() {  # usage_fail NAME PATTERN... -- ARGS...
+  local name=$1
+  shift
+  local patterns=()
+  while [ "$1" != "--" ]; do
+    patterns+=("$1")
+    shift
+  done
+  shift
+  expect_fail 2 "usage: $name" "${patterns[@]}" -- "$PKMCAL" "$@"
+}
+usage_fail "no command" -- 
+usage_fail "unknown command" "frobnicate" -- frobnicate --model "$NOMINAL"
+usage_fail "unknown option (fk)" "--frobnicate" -- fk --model "$NOMINAL" --q 0,0,0 --frobnicate
+usage_fail "unknown option (validate)" "--frobnicate" -- \
+  validate --model "$NOMINAL" --data "$POSE" --frobnicate
+usage_fail "unknown option before the command" "--frobnicate" -- \
+  --frobnicate fk --model "$NOMINAL" --q 0,0,0
+usage_fail "stray argument" "stray" -- fk --model "$NOMINAL" --q 0,0,0 stray
+usage_fail "missing --model (fk)" "--model" -- fk --q 0,0,0
+usage_fail "missing --model (ik)" "--model" -- ik --abz 0,0,0.8
+usage_fail "missing --model (validate)" "--model" -- validate --data "$POSE"
+usage_fail "missing --data (validate)" "--data" -- validate --model "$NOMINAL"
+usage_fail "--model without its value" "--model" -- fk --q 0,0,0 --model
+usage_fail "missing --q (fk)" "--q" -- fk --model "$NOMINAL"
+usage_fail "fk with 2 --q values" "--q" -- fk --model "$NOMINAL" --q 0,0
+usage_fail "fk with 4 --q values" "--q" -- fk --model "$NOMINAL" --q 0,0,0,0
+usage_fail "fk with a non-numeric --q value" "--q" -- fk --model "$NOMINAL" --q 0,a,0
+usage_fail "ik with both --pose and --abz" "--pose" "--abz" -- \
+  ik --model "$NOMINAL" --pose 0,0,0.8,1,0,0,0 --abz 0,0,0.8
+usage_fail "ik with neither --pose nor --abz" "--pose" "--abz" -- ik --model "$NOMINAL"
+usage_fail "ik with 2 --abz values" "--abz" -- ik --model "$NOMINAL" --abz 0,0
+
+# --help: every command, and the program itself.
+commands="validate fk ik $("$PKMCAL" --help 2>/dev/null |
+  awk '/^Subcommands:/ { on = 1; next } on && /^  [a-z]/ { print $1 } on && /^[^ ]/ { on = 0 }')"
+commands=$(printf '%s\n' $commands | awk '!seen[$0]++' | tr '\n' ' ')
+for c in "" $commands; do
+  run "$PKMCAL" $c --help
+  name="help: pkmcal ${c:+$c }--help"
+  if [ "$STATUS" -ne 0 ]; then
+    fail "$name" "exit status $STATUS; stderr: $(stderr_text)"
+  elif [ ! -s "$OUT" ]; then
+    fail "$name" "nothing on stdout; stderr: $(stderr_text)"
+  elif [ -s "$ERR" ]; then
+    fail "$name" "stderr not empty: $(stderr_text)"
+  elif [ -n "$c" ] && ! grep -q -- "--model\|--out\|OPTIONS\|Options" "$OUT"; then
+    fail "$name" "no options listed: $(head -c 300 "$OUT" | tr '\n' '|')"
+  else
+    pass "$name"
+  fi
+done
+
+# ---------------------------------------------------------------------------------------------
+echo "# 4. kinematics and validation"
+
+# Python: alpha, beta, gamma of R = Rot(u,a) Rot(v,b) Rot(w,g) from a quaternion (w,x,y,z).
+ABG='
+def rotation(q):
+    w, x, y, z = q
+    return [[1 - 2*(y*y + z*z), 2*(x*y - w*z), 2*(x*z + w*y)],
+            [2*(x*y + w*z), 1 - 2*(x*x + z*z), 2*(y*z - w*x)],
+            [2*(x*z - w*y), 2*(y*z + w*x), 1 - 2*(x*x + y*y)]]
+def abg(q):
+    R = rotation(q)
+    return [math.atan2(-R[1][2], R[2][2]), math.asin(max(-1.0, min(1.0, R[0][2]))),
+            math.atan2(-R[0][1], R[0][0])]
+'
+
+expect_json "fk: nominal at q = 0,0,0 (z = 0.801198563446)" "
+assert j['converged'] is True, 'converged is not true'
+near(j['position'], [0.0, 0.0, 0.801198563446], 1e-9, 'position')
+near(j['quaternion'], [1.0, 0.0, 0.0, 0.0], 1e-9, 'quaternion')
+assert isinstance(j['iterations'], int), 'iterations is not an integer'" \
+  -- "$PKMCAL" fk --model "$NOMINAL" --q 0,0,0 --json
+
+QREF=0.075,-0.075,0.015
+expect_json "fk: nominal at q = $QREF (contract's reference pose)" "
+assert j['converged'] is True, 'converged is not true'
+near(j['position'], [-0.002021222904, -0.010432653436, 0.803422397918], 1e-9, 'position')
+near(j['quaternion'], [0.973070794591, -0.146675005014, -0.177819210484, 0.0], 1e-9, 'quaternion')" \
+  -- "$PKMCAL" fk --model "$NOMINAL" --q "$QREF" --json && save_json fk_ref
+
+expect_ok "fk: readable output" -- "$PKMCAL" fk --model "$NOMINAL" --q "$QREF"
+
+# ik --abz, then fk at its inputs: the same alpha, beta, z.
+ABZ=0.05,-0.03,0.79
+expect_json "ik --abz $ABZ --json gives 3 inputs" "
+assert isinstance(j['q'], list) and len(j['q']) == 3, f'q = {j.get(\"q\")!r}'" \
+  -- "$PKMCAL" ik --model "$NOMINAL" --abz "$ABZ" --json && save_json ik_abz
+Q=$(python3 -c 'import json, sys; print(",".join(repr(x) for x in json.load(open(sys.argv[1]))["q"]))' \
+  "$WORK/ik_abz.saved.json" 2>/dev/null)
+expect_json "ik --abz then fk: round trip to alpha, beta, z = $ABZ" "$ABG
+assert j['converged'] is True, 'converged is not true'
+a, b, g = abg(j['quaternion'])
+near([a, b, j['position'][2]], [$ABZ], 1e-9, 'alpha, beta, z')
+ik = saved['ik_abz']
+if 'position' in ik: near(j['position'], ik['position'], 1e-9, 'position vs ik')
+if 'quaternion' in ik: near(j['quaternion'], ik['quaternion'], 1e-9, 'quaternion vs ik')" \
+  -- "$PKMCAL" fk --model "$NOMINAL" --q "${Q:-missing}" --json
+expect_json "ik --abz then fk: round trip on the identified (truth) model" "$ABG
+a, b, g = abg(j['quaternion'])
+near([a, b, j['position'][2]], [$ABZ], 1e-9, 'alpha, beta, z')" \
+  -- bash -c '"$1" fk --model "$2" --q "$("$1" ik --model "$2" --abz "$3" --json |
+    python3 -c "import json, sys; print(\",\".join(repr(x) for x in json.load(sys.stdin)[\"q\"]))")" --json' \
+  _ "$PKMCAL" "$TRUTH" "$ABZ"
+
+# ik --pose on fk's pose gives back the inputs; with gamma off by 1e-3 rad it is refused.
+POSE_REF=$(python3 -c 'import json, sys; j = json.load(open(sys.argv[1])); print(",".join(repr(x) for x in j["position"] + j["quaternion"]))' \
+  "$WORK/fk_ref.saved.json" 2>/dev/null)
+expect_json "ik --pose on fk's pose at q = $QREF gives back q" "
+near(j['q'], [$QREF], 1e-9, 'q')" -- "$PKMCAL" ik --model "$NOMINAL" --pose "${POSE_REF:-missing}" --json
+POSE_GAMMA=$(python3 -c '
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+w, x, y, z = j["quaternion"]
+c, s = math.cos(0.5e-3), math.sin(0.5e-3)  # q * (cos(d/2), 0, 0, sin(d/2)): gamma + d, d = 1e-3
+q = [w*c - z*s, x*c + y*s, y*c - x*s, z*c + w*s]
+print(",".join(repr(v) for v in j["position"] + q))' "$WORK/fk_ref.saved.json" 2>/dev/null)
+expect_fail 1 "ik --pose with gamma off by 1e-3 rad is refused, naming gamma and by how much" \
+  "gamma" "(0\.001|1(\.0*)?e-0*3)" \
+  -- "$PKMCAL" ik --model "$NOMINAL" --pose "${POSE_GAMMA:-missing}"
+POSE_X=$(python3 -c '
+import json, sys
+j = json.load(open(sys.argv[1]))
+p = j["position"]; p[0] += 1e-4
+print(",".join(repr(v) for v in p + j["quaternion"]))' "$WORK/fk_ref.saved.json" 2>/dev/null)
+expect_fail 1 "ik --pose with x off by 1e-4 m is refused, naming x" "([^a-z]|^)x([^a-z]|$)" \
+  -- "$PKMCAL" ik --model "$NOMINAL" --pose "${POSE_X:-missing}"
+expect_fail 1 "ik --pose with a bad quaternion (2,0,0,0) is refused" "quaternion" \
+  -- "$PKMCAL" ik --model "$NOMINAL" --pose 0,0,0.8,2,0,0,0
+
+# validate --json
+VALIDATE_KEYS="
+for key in ('poses', 'fk_failures', 'position_error_m', 'orientation_error_rad', 'euler_error_rad'):
+    assert key in j, f'no key {key!r} (keys: {sorted(j)})'
+for key in ('position_error_m', 'orientation_error_rad', 'euler_error_rad'):
+    assert isinstance(j[key], dict), f'{key} is not an object: {j[key]!r}'
+    for s in ('mean', 'rms', 'max'):
+        v = j[key].get(s)
+        assert isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, f'{key}.{s} = {v!r}'
+    assert j[key]['mean'] <= j[key]['rms'] * (1 + 1e-12) and j[key]['rms'] <= j[key]['max'] * (1 + 1e-12), \
+        f'{key}: not mean <= rms <= max: {j[key]}'
+"
+expect_json "validate --json: nominal on validate.csv: keys, poses == 108, fk_failures == 0" "$VALIDATE_KEYS
+assert j['poses'] == 108, f\"poses = {j['poses']}, expected 108\"
+assert j['fk_failures'] == 0, f\"fk_failures = {j['fk_failures']}\"" \
+  -- "$PKMCAL" validate --model "$NOMINAL" --data "$DATA/validate.csv" --json && save_json val_pose
+expect_json "validate --json: nominal on validate_points.csv: same errors as on validate.csv" "$VALIDATE_KEYS
+assert j['poses'] == 108, f\"poses = {j['poses']}, expected 108\"
+for key in ('position_error_m', 'orientation_error_rad', 'euler_error_rad'):
+    for s in ('mean', 'rms', 'max'):
+        near(j[key][s], saved['val_pose'][key][s], 1e-9, key + '.' + s)" \
+  -- "$PKMCAL" validate --model "$NOMINAL" --data "$DATA/validate_points.csv" --json
+expect_json "validate --json: truth model on validate.csv: keys, poses == 108, fk_failures == 0" "$VALIDATE_KEYS
+assert j['poses'] == 108, f\"poses = {j['poses']}, expected 108\"
+assert j['fk_failures'] == 0, f\"fk_failures = {j['fk_failures']}\"
+assert j['position_error_m']['mean'] < saved['val_pose']['position_error_m']['mean'], \
+    'the truth model is no better than the nominal one'" \
+  -- "$PKMCAL" validate --model "$TRUTH" --data "$DATA/validate.csv" --json
+expect_ok "validate: readable output" -- "$PKMCAL" validate --model "$NOMINAL" --data "$DATA/validate.csv"
+
+# ---------------------------------------------------------------------------------------------
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]

@@ -1,0 +1,121 @@
+#include <catch2/catch.hpp>
+#include <fmt/format.h>
+
+#include <string>
+
+#include "pkmcal/framework/error.h"
+#include "pkmcal/framework/measurement_csv.h"
+#include "pkmcal/framework/rotation.h"
+
+using namespace pkmcal;
+
+namespace {
+
+// Joins lines (GCC 12 warns falsely on `std::string + literal` at -O3: its bug 105329).
+std::string Lines(std::initializer_list<const char*> lines) {
+  std::string text;
+  for (const char* line : lines) text.append(line).append("\n");
+  return text;
+}
+const char* kHeader = "id,q1,q2,q3,x,y,z,qw,qx,qy,qz";
+const char* kRow = "a,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0";
+
+// The message of the InputError that parsing `text` throws ("" if none).
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseMeasurementCsv(text, "m.csv", 3);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("Measurement CSV: pose form with comments, blank lines, CRLF and free column order") {
+  const std::string text =
+      "# a comment\r\n\r\n  # indented comment\r\nqz,qy,qx,qw,z,y,x,q3,q2,q1\r\n"
+      "0,0,0,1,0.8,0.02,0.01,0.3,0.2,0.1\r\n\r\n0,0,0.6,0.8,0.7,0,0,0,0,0\r\n";
+  const MeasurementSet set = ParseMeasurementCsv(text, "m.csv", 3);
+  REQUIRE(set.rows.size() == 2);
+  CHECK(set.form == MeasurementForm::kPose);
+  CHECK(set.rows[0].id == "1");  // default id: the 1-based data-row number
+  CHECK(set.rows[1].id == "2");
+  CHECK(set.rows[0].line == 5);
+  CHECK(set.rows[1].line == 7);
+  CHECK(set.rows[0].inputs.isApprox(Eigen::Vector3d(0.1, 0.2, 0.3)));
+  CHECK(set.rows[0].pose.position.isApprox(Eigen::Vector3d(0.01, 0.02, 0.8)));
+  // (0.8, 0.6, 0, 0): a rotation of 2 atan2(0.6, 0.8) about x.
+  CHECK(RotationAngleBetween(set.rows[1].pose.rotation, Eigen::Matrix3d::Identity()) ==
+        Approx(2 * std::atan2(0.6, 0.8)));
+}
+
+TEST_CASE("Measurement CSV: write then read gives the same rows") {
+  MeasurementSet set;
+  set.form = MeasurementForm::kPose;
+  for (int k = 0; k < 5; ++k) {
+    Measurement m;
+    m.id = fmt::format("r{}", k);
+    m.inputs = Eigen::Vector3d(0.01 * k, -0.02 * k, 1.0 / 3.0);
+    m.pose.rotation = RotationFromEulerUVW(0.1 * k, -0.2, 0.3);
+    m.pose.position = {1.0 / 7.0, -0.5 * k, 0.8};
+    set.rows.push_back(m);
+  }
+  const MeasurementSet back =
+      ParseMeasurementCsv(FormatMeasurementCsv(set, {"made by a test"}), "w.csv", 3);
+  REQUIRE(back.rows.size() == set.rows.size());
+  for (size_t k = 0; k < set.rows.size(); ++k) {
+    CHECK(back.rows[k].id == set.rows[k].id);
+    CHECK(back.rows[k].inputs == set.rows[k].inputs);                // 17 digits: exact
+    CHECK(back.rows[k].pose.position == set.rows[k].pose.position);  // exact
+    CHECK((back.rows[k].pose.rotation - set.rows[k].pose.rotation).norm() < 1e-15);
+  }
+}
+
+TEST_CASE("Measurement CSV: each refused input names file, line and column") {
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,abc,0.3,0.01,0.02,0.8,1,0,0,0"})) ==
+        "m.csv:2:7: column 'q2': 'abc' is not a number");
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,,0.3,0.01,0.02,0.8,1,0,0,0"})).rfind("m.csv:2:7: column 'q2': empty", 0) == 0);
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,nan,0.3,0.01,0.02,0.8,1,0,0,0"})).find("non-finite") != std::string::npos);
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,inf,0.01,0.02,0.8,1,0,0,0"})).rfind("m.csv:2:11:", 0) == 0);
+  CHECK(ErrorOf(Lines({kHeader, kRow, "a,0.1,0.2"})).rfind("m.csv:3:", 0) == 0);
+  CHECK(ErrorOf(Lines({kHeader, kRow, "a,0.1,0.2"})).find("expected 11 fields") != std::string::npos);
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0,7"})).rfind("m.csv:2:37:", 0) == 0);
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1.1,0,0,0"})).find("bad quaternion") != std::string::npos);
+  CHECK(ErrorOf(Lines({"id,q1,q2,x,y,z,qw,qx,qy,qz", kRow})).find("missing column 'q3'") != std::string::npos);
+  CHECK(ErrorOf("id,q1,q2,q3,q4,x,y,z,qw,qx,qy,qz\n").rfind("m.csv:1:13: unknown column 'q4'", 0) == 0);
+  CHECK(ErrorOf("id,q1,q2,q3,x,x,y,z,qw,qx,qy,qz\n").rfind("m.csv:1:15: duplicated column 'x'", 0) == 0);
+  CHECK(ErrorOf("id,q1,q2,q3\n").find("no pose columns") != std::string::npos);
+  CHECK(ErrorOf("id,q1,q2,q3,x,y,z,qw,qx,qy,qz,m1x\n").find("both") != std::string::npos);
+  CHECK(ErrorOf(Lines({kHeader})) == "m.csv: no data rows after the header");
+  CHECK(ErrorOf("# only a comment\n").rfind("m.csv: no header", 0) == 0);
+  // A quaternion off 1 by less than 1e-3 is normalised, not refused.
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1.0009,0,0,0"})).empty());
+}
+
+TEST_CASE("Measurement CSV: points form builds frames by Eqs. (22)-(23)") {
+  // Platform triangle: the base triangle moved up by 0.8 m and turned 90 degrees about z.
+  const char* header =
+      "q1,q2,q3,m1x,m1y,m1z,m2x,m2y,m2z,m3x,m3y,m3z,n1x,n1y,n1z,n2x,n2y,n2z,n3x,n3y,n3z\n";
+  const double c = std::cos(2 * M_PI / 3), s = std::sin(2 * M_PI / 3);
+  char row[512];
+  std::snprintf(row, sizeof row,
+                "0,0,0,0,1,0.8,%.17g,%.17g,0.8,%.17g,%.17g,0.8,1,0,0,%.17g,%.17g,0,%.17g,%.17g,0\n",
+                -s, c, s, c, c, s, c, -s);
+  const MeasurementSet set = ParseMeasurementCsv(std::string(header).append(row), "p.csv", 3);
+  REQUIRE(set.form == MeasurementForm::kPoints);
+  const Pose& pose = set.rows[0].pose;
+  CHECK((pose.position - Eigen::Vector3d(0, 0, 0.8)).norm() < 1e-15);
+  CHECK((pose.rotation - Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix())
+            .norm() < 1e-15);
+  // Coincident platform points: refused at the m1x column of that line.
+  std::snprintf(row, sizeof row,
+                "0,0,0,0,1,0.8,0,1,0.8,%.17g,%.17g,0.8,1,0,0,%.17g,%.17g,0,%.17g,%.17g,0\n",
+                s, c, c, s, c, -s);
+  try {
+    ParseMeasurementCsv(std::string(header).append(row), "p.csv", 3);
+    FAIL("a degenerate triangle was accepted");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).rfind("p.csv:2:7: degenerate platform", 0) == 0);
+  }
+}
