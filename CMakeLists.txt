@@ -20,6 +20,9 @@ find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(fmt 9 REQUIRED CONFIG)
 find_package(nlohmann_json 3.11 REQUIRED CONFIG)
 find_package(CLI11 2 REQUIRED CONFIG)
+find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS graph)
+find_package(NLopt 2.7 REQUIRED CONFIG
+  HINTS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx)
 
 # Warnings are errors on the project's own code; dependency headers are system headers.
 add_library(pkmcal_warnings INTERFACE)
@@ -31,7 +34,9 @@ if(PKMCAL_SANITIZE)
 endif()
 
 add_subdirectory(framework)
+add_subdirectory(constraints)
 add_subdirectory(mechanisms)
+add_subdirectory(plugins)
 add_subdirectory(app)
 add_subdirectory(examples)
 

@@ -14,6 +14,14 @@ add_library(pkmcal_framework
   src/forward_kinematics.cpp
   src/pose_error.cpp
   src/simulation.cpp
+  src/manifold.cpp
+  src/parameter_block.cpp
+  src/least_squares_problem.cpp
+  src/optimizer.cpp
+  src/optimizer_registry.cpp
+  src/identification_analysis.cpp
+  src/calibration_plan.cpp
+  src/calibration.cpp
 )
 add_library(pkmcal::framework ALIAS pkmcal_framework)
 target_include_directories(pkmcal_framework PUBLIC
@@ -21,4 +29,4 @@ target_include_directories(pkmcal_framework PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(pkmcal_framework
   PUBLIC Eigen3::Eigen
-  PRIVATE fmt::fmt nlohmann_json::nlohmann_json pkmcal_warnings)
+  PRIVATE fmt::fmt nlohmann_json::nlohmann_json Boost::graph pkmcal_warnings)

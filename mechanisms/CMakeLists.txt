@@ -4,13 +4,14 @@ add_library(pkmcal_mechanism_prs3
   prs3/src/prs3_geometry.cpp
   prs3/src/prs3_inverse_kinematics.cpp
   prs3/src/prs3_mechanism.cpp
+  prs3/src/prs3_calibration.cpp
 )
 add_library(pkmcal::mechanism_prs3 ALIAS pkmcal_mechanism_prs3)
 target_include_directories(pkmcal_mechanism_prs3 PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/prs3/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(pkmcal_mechanism_prs3
-  PUBLIC pkmcal::framework
+  PUBLIC pkmcal::framework pkmcal::constraints
   PRIVATE fmt::fmt pkmcal_warnings)
 
 # Registers every built-in mechanism with a registry (explicitly: no static initialisers).

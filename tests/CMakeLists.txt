@@ -15,10 +15,12 @@ add_executable(pkmcal_tests
   mechanisms/prs3_kinematics_test.cpp
   mechanisms/prs3_validation_test.cpp
   mechanisms/prs3_benchmark_test.cpp
+  plugins/nlopt_optimizer_test.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pkmcal_tests PRIVATE
-  pkmcal_catch_main pkmcal::framework pkmcal::mechanism_prs3 pkmcal::mechanisms
+  pkmcal_catch_main pkmcal::framework pkmcal::constraints pkmcal::mechanism_prs3
+  pkmcal::mechanisms pkmcal::nlopt
   fmt::fmt pkmcal_warnings)
 catch_discover_tests(pkmcal_tests)
 

@@ -1,5 +1,9 @@
 #include "pkmcal/framework/mechanism.h"
 
+#include <fmt/format.h>
+
+#include "pkmcal/framework/calibration_plan.h"
+#include "pkmcal/framework/error.h"
 #include "pkmcal/framework/rotation.h"
 
 namespace pkmcal {
@@ -26,6 +30,15 @@ std::optional<Pose> Mechanism::CompletePose(const Eigen::VectorXd& independent,
   pose.position = independent.head<3>();
   pose.rotation = RotationFromEulerUVW(independent.tail<3>());
   return pose;
+}
+
+std::unique_ptr<CalibrationPlan> Mechanism::MakeCalibrationPlan(
+    std::shared_ptr<const MeasurementSet>, const CalibrationOptions&) const {
+  throw Error(fmt::format("the {} declares no calibration plan", name()));
+}
+
+std::unique_ptr<Mechanism> Mechanism::WithParameters(const ParameterStore&) const {
+  throw Error(fmt::format("the {} declares no calibration plan", name()));
 }
 
 }  // namespace pkmcal

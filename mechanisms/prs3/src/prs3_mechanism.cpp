@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "pkmcal/framework/rotation.h"
+#include "pkmcal/mechanisms/prs3/prs3_calibration.h"
 #include "pkmcal/mechanisms/prs3/prs3_inverse_kinematics.h"
 
 namespace pkmcal::prs3 {
@@ -104,6 +105,15 @@ std::unique_ptr<Mechanism> Prs3Mechanism::ReExpressed(const Pose& base_frame,
 
 std::unique_ptr<Mechanism> Prs3Mechanism::Perturbed(double scale, RandomStream& random) const {
   return std::make_unique<Prs3Mechanism>(PerturbGeometry(geometry_, scale, random));
+}
+
+std::unique_ptr<CalibrationPlan> Prs3Mechanism::MakeCalibrationPlan(
+    std::shared_ptr<const MeasurementSet> data, const CalibrationOptions& options) const {
+  return MakePrs3CalibrationPlan(geometry_, std::move(data), options);
+}
+
+std::unique_ptr<Mechanism> Prs3Mechanism::WithParameters(const ParameterStore& parameters) const {
+  return std::make_unique<Prs3Mechanism>(GeometryFromParameters(parameters));
 }
 
 double Prs3Mechanism::PlatformRadius() const {

@@ -19,6 +19,16 @@
 
 namespace pkmcal {
 
+class CalibrationPlan;
+class ParameterStore;
+struct MeasurementSet;
+
+/// What a calibration identifies, beyond the mechanism's own stages.
+struct CalibrationOptions {
+  /// Adds the mechanism's joint refinement stage, if it declares one (`calibrate --refine`).
+  bool refine = false;
+};
+
 /// Nullable outputs of Mechanism::EvaluateClosure, Ceres style: a null pointer is not wanted.
 struct ClosureJacobians {
   Matrix6d* J_c_pose = nullptr;          ///< d(closure)/d(pose delta), see RetractPose
@@ -77,6 +87,13 @@ class Mechanism {
   /// A machine whose every geometric parameter differs from this one's by a manufacturing
   /// error of about `scale` metres (angles about scale / 0.3 rad), drawn from `random`.
   virtual std::unique_ptr<Mechanism> Perturbed(double scale, RandomStream& random) const = 0;
+
+  /// The staged identification plan that calibrates this kind of machine from `data`,
+  /// starting from this machine's geometry. The default says the mechanism has none.
+  virtual std::unique_ptr<CalibrationPlan> MakeCalibrationPlan(
+      std::shared_ptr<const MeasurementSet> data, const CalibrationOptions& options) const;
+  /// The machine whose geometry is the plan's identified parameters.
+  virtual std::unique_ptr<Mechanism> WithParameters(const ParameterStore& parameters) const;
 
   /// Typical radii of the platform and base (m): where a simulator puts the reflectors.
   virtual double PlatformRadius() const = 0;

@@ -35,6 +35,10 @@ class Prs3Mechanism final : public Mechanism {
   std::unique_ptr<Mechanism> ReExpressed(const Pose& base_frame,
                                          const Pose& tool_frame) const override;
   std::unique_ptr<Mechanism> Perturbed(double scale, RandomStream& random) const override;
+  /// The seed's two-step plan (prs3_calibration.h).
+  std::unique_ptr<CalibrationPlan> MakeCalibrationPlan(
+      std::shared_ptr<const MeasurementSet> data, const CalibrationOptions& options) const override;
+  std::unique_ptr<Mechanism> WithParameters(const ParameterStore& parameters) const override;
   /// Mean distance of the spherical joints from the tool frame's w axis.
   double PlatformRadius() const override;
   /// Mean distance of the sliders' revolute points from the base frame's z axis.

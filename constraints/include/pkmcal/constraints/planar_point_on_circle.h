@@ -1,0 +1,31 @@
+#pragma once
+// The seed's step 2 in the limb plane's own 2-D frame {O_i} (Eqs. 12-14): a planar P-R
+// linkage. The measured joint point r_S (2-D, metres) keeps the link length l from the
+// revolute point, which slides from r_Q along the direction at angle phi with the input q:
+//   e = r_Q + q [cos phi, sin phi] - r_S,   r = |e| - l                         (Eq. 13)
+// Blocks r_Q (2), phi (1, radians), l (1). Jacobians (Eq. 14, its first block divided by |e|):
+//   J_r_rQ = e^T / |e|,  J_r_phi = q e^T [-sin phi, cos phi] / |e|,  J_r_l = -1.
+
+#include <Eigen/Core>
+
+#include "pkmcal/framework/constraint.h"
+
+namespace pkmcal {
+
+class PlanarPointOnSlidingCircle final : public Constraint {
+ public:
+  PlanarPointOnSlidingCircle(const Eigen::Vector2d& point, double input)
+      : point_(point), input_(input) {}
+  std::string Name() const override { return "planar-point-on-sliding-circle"; }
+  int NumResiduals() const override { return 1; }
+  std::vector<int> BlockSizes() const override { return {2, 1, 1}; }
+  std::vector<std::string> BlockRoles() const override { return {"r_Q", "phi", "l"}; }
+  void Evaluate(const double* const* blocks, double* residuals,
+                double* const* jacobians) const override;
+
+ private:
+  Eigen::Vector2d point_;
+  double input_;
+};
+
+}  // namespace pkmcal

@@ -1,0 +1,28 @@
+#pragma once
+// Point on line: a point s fixed in the platform frame {T}, carried by a measured platform
+// pose (R, p), lies on the line {c + t u} of {S} (u unit). Residual: the point's offset from
+// the line, 3 components (metres; rank 2):
+//   w = R s + p - c,   r = (I - u u^T) w
+// Blocks s (3), c (3), u (3, unit). Jacobians:
+//   J_r_s = (I - u u^T) R,  J_r_c = -(I - u u^T),  J_r_u = -(u.w) I - u w^T.
+
+#include "pkmcal/framework/constraint.h"
+#include "pkmcal/framework/pose.h"
+
+namespace pkmcal {
+
+class PointOnLine final : public Constraint {
+ public:
+  explicit PointOnLine(const Pose& platform_pose) : pose_(platform_pose) {}
+  std::string Name() const override { return "point-on-line"; }
+  int NumResiduals() const override { return 3; }
+  std::vector<int> BlockSizes() const override { return {3, 3, 3}; }
+  std::vector<std::string> BlockRoles() const override { return {"s", "c", "u"}; }
+  void Evaluate(const double* const* blocks, double* residuals,
+                double* const* jacobians) const override;
+
+ private:
+  Pose pose_;
+};
+
+}  // namespace pkmcal

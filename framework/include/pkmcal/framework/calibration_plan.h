@@ -1,0 +1,106 @@
+#pragma once
+// Staged identification plans: a mechanism plugin declares its calibration as stages, each a
+// set of independent sub-problems (one per limb for the 3-PRS) over named parameter blocks,
+// with the stages it depends on. A plan is a DAG of stages (held and ordered with Boost.Graph
+// in calibration_plan.cpp). A stage's output is the next stage's starting point.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pkmcal/framework/error.h"
+#include "pkmcal/framework/identification_analysis.h"
+#include "pkmcal/framework/least_squares_problem.h"
+#include "pkmcal/framework/optimizer.h"
+#include "pkmcal/framework/parameter_block.h"
+
+namespace pkmcal {
+
+/// A plan that cannot run: a cycle, an unknown dependency, a block no earlier stage produces.
+class PlanError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// Data that do not determine a sub-problem's parameters (too few rows, a repeated
+/// configuration, an input that never changes): names the stage, the limb and the parameters.
+class DegenerateDataError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// One independent least-squares problem of a stage, with its own copies of the blocks it
+/// needs (so sub-problems of a stage can be solved in any order, or concurrently).
+struct SubProblem {
+  std::string label;  ///< "limb 1"
+  int limb = 0;       ///< 1-based limb number in reports (0: not per limb)
+  std::unique_ptr<ParameterStore> blocks = std::make_unique<ParameterStore>();
+  std::unique_ptr<LeastSquaresProblem> problem;
+  /// Writes the solved blocks back into the plan's parameters.
+  std::function<void(const ParameterStore& solved, ParameterStore& parameters)> write_back;
+};
+
+struct Stage {
+  std::string name;
+  std::vector<std::string> depends_on;  ///< stage names
+  std::vector<std::string> consumes;    ///< blocks of the plan's parameters it reads
+  std::vector<std::string> produces;    ///< blocks it writes
+  /// Builds the stage's sub-problems from the parameters as the earlier stages left them.
+  std::function<std::vector<SubProblem>(const ParameterStore& parameters)> build;
+};
+
+class CalibrationPlan {
+ public:
+  /// The starting values of every block (e.g. the nominal geometry).
+  ParameterStore& initial() { return initial_; }
+  const ParameterStore& initial() const { return initial_; }
+  void AddStage(Stage stage) { stages_.push_back(std::move(stage)); }
+  const std::vector<Stage>& stages() const { return stages_; }
+
+  /// Throws PlanError naming the fault: a duplicated stage name, an unknown dependency, a
+  /// cycle (naming its stages), or a consumed block that neither the initial values nor a
+  /// stage the consumer depends on (transitively) produces.
+  void Validate() const;
+  /// Stage indices in an order where every stage follows its dependencies (declaration
+  /// order among independent stages). Validates first.
+  std::vector<int> Order() const;
+
+ private:
+  ParameterStore initial_;
+  std::vector<Stage> stages_;
+};
+
+struct SubProblemReport {
+  std::string label;
+  int limb = 0;
+  SolverSummary summary;
+  IdentificationAnalysis analysis;
+  /// Tangent-coordinate standard deviations grouped by block (the report's `std_dev`).
+  std::vector<std::pair<std::string, std::vector<double>>> std_dev_by_block;
+};
+
+struct StageReport {
+  std::string name;
+  std::vector<SubProblemReport> parts;
+};
+
+struct CalibrationResult {
+  std::unique_ptr<ParameterStore> parameters;
+  std::vector<StageReport> stages;
+};
+
+struct PlanRunOptions {
+  SolverOptions solver;
+};
+
+/// Runs the plan's stages in order with `optimizer`. Throws DegenerateDataError before
+/// solving a sub-problem whose data do not determine its parameters, and PlanError for a
+/// plan that cannot run.
+CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimizer,
+                          const PlanRunOptions& options = {});
+
+/// A deep copy of a store.
+std::unique_ptr<ParameterStore> CopyStore(const ParameterStore& store);
+
+}  // namespace pkmcal

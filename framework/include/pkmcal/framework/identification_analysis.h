@@ -1,0 +1,34 @@
+#pragma once
+// How well the data determine the parameters of a least-squares problem: singular values and
+// condition of the identification Jacobian, parameter standard deviations, and the parameters
+// in the null space when the problem is rank deficient.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "pkmcal/framework/least_squares_problem.h"
+
+namespace pkmcal {
+
+struct IdentificationAnalysis {
+  std::vector<std::string> parameter_names;  ///< one per tangent coordinate ("limb1.n[1]")
+  Eigen::VectorXd singular_values;           ///< of J (tangent space), largest first
+  double condition = 0.0;                    ///< sigma_max / sigma_min of J (inf if singular)
+  double scaled_condition = 0.0;  ///< the same with J's columns scaled to unit norm
+  /// Standard deviations sqrt(s^2 diag((J^T J)^-1)), s^2 = |r|^2 / (m - n): residual
+  /// variance times the inverse normal matrix, in the tangent space (m or rad).
+  Eigen::VectorXd std_dev;
+  bool rank_deficient = false;
+  /// When rank deficient: the parameters the data do not determine (the null space).
+  std::vector<std::string> null_space;
+  int num_residuals = 0;
+};
+
+/// Columns scaled to unit norm, rank deficient when the scaled condition exceeds this.
+inline constexpr double kRankDeficientScaledCondition = 1e10;
+
+/// Analyses the problem at its current point.
+IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem);
+
+}  // namespace pkmcal

@@ -1,0 +1,72 @@
+#pragma once
+// A nonlinear least-squares problem over named parameter blocks: minimise 1/2 sum |r_k|^2,
+// where each term r_k is a Constraint over some blocks. Only blocks marked free move; the
+// problem works in the tangent space of the free blocks' manifolds, so every optimizer (the
+// seed's Gauss-Newton, Levenberg-Marquardt, NLopt) sees a plain vector space around the
+// current point.
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pkmcal/framework/constraint.h"
+#include "pkmcal/framework/parameter_block.h"
+
+namespace pkmcal {
+
+class LeastSquaresProblem {
+ public:
+  /// The problem reads and moves the blocks of `store`, which must outlive it.
+  explicit LeastSquaresProblem(ParameterStore* store) : store_(store) {}
+
+  /// Adds a term; throws Error naming the constraint and block if a block is missing or
+  /// its size differs from what the constraint reads.
+  void AddTerm(std::shared_ptr<const Constraint> constraint,
+               const std::vector<std::string>& block_names);
+  /// Frees a block (all are fixed until freed); throws Error if it is not in the store.
+  void SetFree(const std::string& block_name);
+
+  int NumResiduals() const { return num_residuals_; }
+  int NumTerms() const { return static_cast<int>(terms_.size()); }
+  /// Total tangent size of the free blocks: the number of identified parameters.
+  int TangentSize() const { return tangent_size_; }
+  const std::vector<std::string>& FreeBlocks() const { return free_names_; }
+  /// "limb1.n[2]": one name per tangent coordinate.
+  std::vector<std::string> TangentNames() const;
+
+  /// Residuals at the current point and, if J is not null, their Jacobian with respect to
+  /// the tangent coordinates of the free blocks (NumResiduals x TangentSize).
+  void Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const;
+  double Rms() const;
+
+  /// Moves every free block by its part of `delta` (TangentSize).
+  void Plus(const Eigen::VectorXd& delta);
+
+  /// The free blocks' values, to restore after a rejected step.
+  std::vector<Eigen::VectorXd> SaveState() const;
+  void RestoreState(const std::vector<Eigen::VectorXd>& state);
+
+  ParameterStore& store() const { return *store_; }
+
+ private:
+  struct Term {
+    std::shared_ptr<const Constraint> constraint;
+    std::vector<ParameterBlock*> blocks;
+    std::vector<int> tangent_offsets;  // -1 for a fixed block
+    std::vector<int> free_index;       // index into free_blocks_, -1 for a fixed block
+  };
+  void Reindex();
+
+  ParameterStore* store_;
+  std::vector<Term> terms_;
+  std::vector<std::string> free_names_;
+  std::vector<ParameterBlock*> free_blocks_;
+  std::vector<int> free_offsets_;
+  int num_residuals_ = 0;
+  int tangent_size_ = 0;
+  int max_blocks_per_term_ = 0;
+  int max_jacobian_size_ = 0;
+};
+
+}  // namespace pkmcal

@@ -1,0 +1,182 @@
+#include "pkmcal/framework/optimizer.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace pkmcal {
+
+std::string SolverSummary::TerminationText() const {
+  switch (termination) {
+    case Termination::kConverged:
+      return "converged";
+    case Termination::kMaxIterations:
+      return "max-iterations";
+    case Termination::kFailure:
+      return "failed: " + message;
+  }
+  return message;
+}
+
+bool Optimizer::CanSolve(const LeastSquaresProblem& problem, std::string* why) const {
+  if (problem.TangentSize() == 0) {
+    if (why) *why = "the problem has no free parameters";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+double Rms(const Eigen::VectorXd& r) {
+  return r.size() > 0 ? std::sqrt(r.squaredNorm() / r.size()) : 0.0;
+}
+
+// The contract's stopping rule, after an accepted update.
+bool Converged(const Eigen::VectorXd& step, double rms_before, double rms_after,
+               const SolverOptions& options) {
+  if (step.lpNorm<Eigen::Infinity>() < options.step_tolerance) return true;
+  const double scale = std::max(rms_before, 1e-300);
+  return std::abs(rms_before - rms_after) / scale < options.relative_rms_tolerance;
+}
+
+// Solves the normal equations A x = b robustly: Cholesky (LDLT), or QR when it is not
+// positive definite.
+Eigen::VectorXd SolveNormal(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
+  if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
+    Eigen::VectorXd x = ldlt.solve(b);
+    if (x.allFinite()) return x;
+  }
+  return A.colPivHouseholderQr().solve(b);
+}
+
+}  // namespace
+
+SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
+                                          const SolverOptions& options) const {
+  SolverSummary summary;
+  summary.optimizer = Name();
+  std::string why;
+  if (!CanSolve(problem, &why)) {
+    summary.message = why;
+    return summary;
+  }
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J;
+  problem.Evaluate(&r, &J);
+  ++summary.evaluations;
+  double rms = Rms(r);
+  summary.rms_history.push_back(rms);
+  summary.termination = Termination::kMaxIterations;
+  summary.message = "max-iterations";
+  while (summary.iterations < options.max_iterations) {
+    // Eqs. (11), (15): the full Gauss-Newton step, in the tangent space.
+    const Eigen::VectorXd step = -SolveNormal(J.transpose() * J, J.transpose() * r);
+    if (!step.allFinite()) {
+      summary.termination = Termination::kFailure;
+      summary.message = "non-finite Gauss-Newton step";
+      return summary;
+    }
+    problem.Plus(step);
+    ++summary.iterations;
+    problem.Evaluate(&r, &J);
+    ++summary.evaluations;
+    const double new_rms = Rms(r);
+    summary.rms_history.push_back(new_rms);
+    if (!std::isfinite(new_rms)) {
+      summary.termination = Termination::kFailure;
+      summary.message = "non-finite residual";
+      return summary;
+    }
+    if (Converged(step, rms, new_rms, options)) {
+      summary.termination = Termination::kConverged;
+      summary.message = "converged";
+      return summary;
+    }
+    rms = new_rms;
+  }
+  return summary;
+}
+
+SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
+                                                 const SolverOptions& options) const {
+  SolverSummary summary;
+  summary.optimizer = Name();
+  std::string why;
+  if (!CanSolve(problem, &why)) {
+    summary.message = why;
+    return summary;
+  }
+  Eigen::VectorXd r, trial_r;
+  Eigen::MatrixXd J;
+  problem.Evaluate(&r, &J);
+  ++summary.evaluations;
+  double cost = 0.5 * r.squaredNorm();
+  summary.rms_history.push_back(Rms(r));
+  summary.termination = Termination::kMaxIterations;
+  summary.message = "max-iterations";
+
+  Eigen::MatrixXd JtJ = J.transpose() * J;
+  Eigen::VectorXd g = J.transpose() * r;
+  double lambda = 1e-4 * std::max(JtJ.diagonal().maxCoeff(), 1e-300);
+  double nu = 2.0;
+  int rejections = 0;
+  while (summary.iterations < options.max_iterations && rejections < 60) {
+    Eigen::VectorXd scaling = JtJ.diagonal().cwiseMax(1e-12 * JtJ.diagonal().maxCoeff());
+    Eigen::MatrixXd A = JtJ;
+    A.diagonal() += lambda * scaling;
+    const Eigen::VectorXd step = -SolveNormal(A, g);
+    if (!step.allFinite()) {
+      summary.termination = Termination::kFailure;
+      summary.message = "non-finite Levenberg-Marquardt step";
+      return summary;
+    }
+    const std::vector<Eigen::VectorXd> saved = problem.SaveState();
+    problem.Plus(step);
+    problem.Evaluate(&trial_r, nullptr);
+    ++summary.evaluations;
+    const double trial_cost = 0.5 * trial_r.squaredNorm();
+    // Predicted decrease of the quadratic model: -(g.step + 1/2 step' JtJ step).
+    const double predicted = -(g.dot(step) + 0.5 * step.dot(JtJ * step));
+    const double rho = predicted > 0 ? (cost - trial_cost) / predicted : -1.0;
+    if (std::isfinite(trial_cost) && trial_cost <= cost && rho > 0) {
+      ++summary.iterations;
+      rejections = 0;
+      const double rms_before = Rms(r);
+      problem.Evaluate(&r, &J);
+      ++summary.evaluations;
+      summary.rms_history.push_back(Rms(r));
+      cost = 0.5 * r.squaredNorm();
+      JtJ = J.transpose() * J;
+      g = J.transpose() * r;
+      lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+      nu = 2.0;
+      if (Converged(step, rms_before, summary.rms_history.back(), options)) {
+        summary.termination = Termination::kConverged;
+        summary.message = "converged";
+        return summary;
+      }
+    } else {
+      problem.RestoreState(saved);
+      ++rejections;
+      // A rejected step below the tolerance: no update can improve the cost any more.
+      if (step.lpNorm<Eigen::Infinity>() < options.step_tolerance) {
+        summary.termination = Termination::kConverged;
+        summary.message = "converged";
+        return summary;
+      }
+      lambda *= nu;
+      nu *= 2.0;
+    }
+  }
+  if (rejections >= 60) {
+    summary.termination = Termination::kFailure;
+    summary.message = "no step reduces the cost";
+  }
+  return summary;
+}
+
+}  // namespace pkmcal

@@ -1,0 +1,180 @@
+#include "pkmcal/mechanisms/prs3/prs3_calibration.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "pkmcal/constraints/planar_point_on_circle.h"
+#include "pkmcal/constraints/point_on_plane.h"
+#include "pkmcal/constraints/point_on_sphere.h"
+
+namespace pkmcal::prs3 {
+namespace {
+
+std::string Block(int limb, const char* role) { return fmt::format("limb{}.{}", limb, role); }
+
+double Scalar(const ParameterStore& store, const std::string& name) {
+  return store.Get(name).value[0];
+}
+Eigen::Vector3d Vector(const ParameterStore& store, const std::string& name) {
+  return store.Get(name).value;
+}
+
+// The limb plane's local frame {O_i} of Eq. (12): origin O_i = d n, x axis towards the
+// projection of the slider's foot point onto the plane, z = n, y = z x x.
+Pose LimbPlaneFrame(const Eigen::Vector3d& n, double d, const Eigen::Vector3d& foot) {
+  Pose frame;
+  frame.position = d * n;
+  const Eigen::Vector3d x = (foot - n.dot(foot) * n).normalized();
+  frame.rotation.col(0) = x;
+  frame.rotation.col(1) = n.cross(x);
+  frame.rotation.col(2) = n;
+  return frame;
+}
+
+SubProblem LimbPlaneProblem(const ParameterStore& parameters, const MeasurementSet& data,
+                            int limb) {
+  SubProblem part;
+  part.label = fmt::format("limb {}", limb);
+  part.limb = limb;
+  for (const char* role : {"n", "d", "s"}) part.blocks->Add(parameters.Get(Block(limb, role)));
+  part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
+  const std::vector<std::string> names = {Block(limb, "n"), Block(limb, "d"), Block(limb, "s")};
+  for (const Measurement& m : data.rows) {
+    part.problem->AddTerm(std::make_shared<PointOnPlane>(m.pose), names);
+  }
+  for (const std::string& name : names) part.problem->SetFree(name);
+  part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
+    for (const std::string& name : names) out.Put(solved.Get(name));
+  };
+  return part;
+}
+
+SubProblem PlanarLinkageProblem(const ParameterStore& parameters, const MeasurementSet& data,
+                                int limb) {
+  SubProblem part;
+  part.label = fmt::format("limb {}", limb);
+  part.limb = limb;
+  const Eigen::Vector3d n = Vector(parameters, Block(limb, "n"));
+  const double d = Scalar(parameters, Block(limb, "d"));
+  const Eigen::Vector3d s = Vector(parameters, Block(limb, "s"));
+  const Eigen::Vector3d Q = Vector(parameters, Block(limb, "Q"));
+  const Eigen::Vector3d qhat = Vector(parameters, Block(limb, "qhat"));
+  const Pose frame = LimbPlaneFrame(n, d, Eigen::Vector3d(Q.x(), Q.y(), 0.0));
+  const Pose to_local = frame.Inverse();
+  const Eigen::Vector3d Q_local = to_local.Apply(Q);
+  const Eigen::Vector3d qhat_local = to_local.rotation * qhat;
+  const std::string r_Q = Block(limb, "r_Q"), phi = Block(limb, "phi"), l = Block(limb, "l");
+  part.blocks->AddEuclidean(r_Q, Q_local.head<2>());
+  part.blocks->Add({phi, Eigen::VectorXd::Constant(1, std::atan2(qhat_local.y(), qhat_local.x())),
+                    std::make_shared<AngleManifold>(), {}, {}});
+  part.blocks->Add(parameters.Get(l));
+  part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
+  for (const Measurement& m : data.rows) {
+    const Eigen::Vector3d joint = to_local.Apply(m.pose.Apply(s));  // rbar_S in {O_i}
+    part.problem->AddTerm(
+        std::make_shared<PlanarPointOnSlidingCircle>(joint.head<2>(), m.inputs[limb - 1]),
+        {r_Q, phi, l});
+  }
+  for (const std::string& name : {r_Q, phi, l}) part.problem->SetFree(name);
+  part.write_back = [frame, limb, r_Q, phi, l](const ParameterStore& solved, ParameterStore& out) {
+    // Eq. (16): back to {S}, the 2-D r_Q padded to 3-D.
+    const Eigen::Vector2d r = solved.Get(r_Q).value;
+    const double angle = solved.Get(phi).value[0];
+    out.Get(Block(limb, "Q")).value = frame.Apply(Eigen::Vector3d(r.x(), r.y(), 0.0));
+    out.Get(Block(limb, "qhat")).value =
+        frame.rotation * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
+    out.Get(l).value = solved.Get(l).value;
+  };
+  return part;
+}
+
+SubProblem LimbRefinementProblem(const ParameterStore& parameters, const MeasurementSet& data,
+                                 int limb) {
+  SubProblem part;
+  part.label = fmt::format("limb {}", limb);
+  part.limb = limb;
+  const std::string n = Block(limb, "n"), d = Block(limb, "d"), s = Block(limb, "s"),
+                    Q = Block(limb, "Q"), qhat = Block(limb, "qhat"), l = Block(limb, "l");
+  const Eigen::Vector3d normal = Vector(parameters, n);
+  part.blocks->Add(parameters.Get(n));
+  part.blocks->Add(parameters.Get(d));
+  part.blocks->Add(parameters.Get(s));
+  // Q and qhat move within the plane step 2 found: their out-of-plane components change the
+  // link lengths only to second order, a null direction of this problem.
+  part.blocks->Add({Q, parameters.Get(Q).value, std::make_shared<PointInPlaneManifold>(normal), {}, {}});
+  part.blocks->Add(
+      {qhat, parameters.Get(qhat).value, std::make_shared<DirectionInPlaneManifold>(normal), {}, {}});
+  part.blocks->Add(parameters.Get(l));
+  part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
+  for (const Measurement& m : data.rows) {
+    part.problem->AddTerm(std::make_shared<PointOnPlane>(m.pose), {n, d, s});
+    part.problem->AddTerm(std::make_shared<PointOnSlidingSphere>(m.pose, m.inputs[limb - 1]),
+                          {s, Q, qhat, l});
+  }
+  const std::vector<std::string> names = {n, d, s, Q, qhat, l};
+  for (const std::string& name : names) part.problem->SetFree(name);
+  part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
+    for (const std::string& name : names) out.Get(name).value = solved.Get(name).value;
+  };
+  return part;
+}
+
+std::vector<std::string> LimbBlocks(std::initializer_list<const char*> roles) {
+  std::vector<std::string> names;
+  for (int limb = 1; limb <= 3; ++limb) {
+    for (const char* role : roles) names.push_back(Block(limb, role));
+  }
+  return names;
+}
+
+}  // namespace
+
+std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(
+    const Prs3Geometry& start, std::shared_ptr<const MeasurementSet> data,
+    const CalibrationOptions& options) {
+  auto plan = std::make_unique<CalibrationPlan>();
+  for (int limb = 1; limb <= 3; ++limb) {
+    const Prs3Limb& g = start.limbs[limb - 1];
+    plan->initial().AddUnitVector(Block(limb, "n"), g.n);
+    plan->initial().AddScalar(Block(limb, "d"), g.d);
+    plan->initial().AddEuclidean(Block(limb, "s"), g.s);
+    plan->initial().AddEuclidean(Block(limb, "Q"), g.Q);
+    plan->initial().AddUnitVector(Block(limb, "qhat"), g.qhat);
+    plan->initial().AddScalar(Block(limb, "l"), g.l);
+  }
+  auto per_limb = [data](SubProblem (*make)(const ParameterStore&, const MeasurementSet&, int)) {
+    return [data, make](const ParameterStore& parameters) {
+      std::vector<SubProblem> parts;
+      for (int limb = 1; limb <= 3; ++limb) parts.push_back(make(parameters, *data, limb));
+      return parts;
+    };
+  };
+  plan->AddStage({kLimbPlanesStage, {}, LimbBlocks({"n", "d", "s"}), LimbBlocks({"n", "d", "s"}),
+                  per_limb(&LimbPlaneProblem)});
+  plan->AddStage({kPlanarLinkagesStage, {kLimbPlanesStage},
+                  LimbBlocks({"n", "d", "s", "Q", "qhat", "l"}), LimbBlocks({"Q", "qhat", "l"}),
+                  per_limb(&PlanarLinkageProblem)});
+  if (options.refine) {
+    const std::vector<std::string> all = LimbBlocks({"n", "d", "s", "Q", "qhat", "l"});
+    plan->AddStage({kLimbRefinementStage, {kPlanarLinkagesStage}, all, all,
+                    per_limb(&LimbRefinementProblem)});
+  }
+  return plan;
+}
+
+Prs3Geometry GeometryFromParameters(const ParameterStore& parameters) {
+  Prs3Geometry geometry;
+  for (int limb = 1; limb <= 3; ++limb) {
+    Prs3Limb& g = geometry.limbs[limb - 1];
+    g.n = Vector(parameters, Block(limb, "n")).normalized();
+    g.d = Scalar(parameters, Block(limb, "d"));
+    g.s = Vector(parameters, Block(limb, "s"));
+    g.Q = Vector(parameters, Block(limb, "Q"));
+    g.qhat = Vector(parameters, Block(limb, "qhat")).normalized();
+    g.l = Scalar(parameters, Block(limb, "l"));
+  }
+  return geometry;
+}
+
+}  // namespace pkmcal::prs3

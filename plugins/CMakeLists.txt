@@ -1,0 +1,2 @@
+# Pluggable backends: the NLopt optimizer adapter.
+add_subdirectory(nlopt)
