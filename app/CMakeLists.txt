@@ -6,8 +6,9 @@ add_executable(pkmcal
   validate_command.cpp
   kinematics_commands.cpp
   simulate_command.cpp
+  calibrate_command.cpp
 )
 target_link_libraries(pkmcal PRIVATE
-  pkmcal::framework pkmcal::mechanisms
+  pkmcal::framework pkmcal::mechanisms pkmcal::nlopt
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json pkmcal_warnings)
 set_target_properties(pkmcal PROPERTIES ENABLE_EXPORTS ON)

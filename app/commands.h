@@ -46,3 +46,18 @@ struct InitOptions {
 int RunInit(const MechanismRegistry& registry, const InitOptions& options);
 
 }  // namespace pkmcal::app
+
+namespace pkmcal {
+class OptimizerRegistry;
+}
+
+namespace pkmcal::app {
+
+struct CalibrateOptions {
+  std::string model, data, out, report, optimizer = "gauss-newton";
+  bool refine = false;
+};
+int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& optimizers,
+                 const CalibrateOptions& options);
+
+}  // namespace pkmcal::app

@@ -14,7 +14,9 @@
 
 #include "commands.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/mechanisms/builtin_mechanisms.h"
+#include "pkmcal/plugins/nlopt_optimizer.h"
 
 namespace {
 
@@ -38,6 +40,9 @@ int main(int argc, char** argv) {
   CLI::App app{"pkmcal: geometric kinematic calibration of parallel kinematic machines"};
   app.require_subcommand(1);
   std::function<int(const MechanismRegistry&)> run;
+  OptimizerRegistry optimizers;
+  RegisterNativeOptimizers(optimizers);
+  RegisterNloptOptimizers(optimizers);
 
   app::ValidateOptions validate;
   CLI::App* validate_cmd = app.add_subcommand(
@@ -93,6 +98,22 @@ int main(int argc, char** argv) {
                       "Checkerboard split: odd grid cells here, even ones in --out");
   sim_cmd->add_option("--seed", simulate.seed, "Seed of every random draw")->capture_default_str();
   sim_cmd->callback([&] { run = [&](const auto& r) { return app::RunSimulate(r, simulate); }; });
+
+  app::CalibrateOptions calibrate;
+  CLI::App* cal_cmd = app.add_subcommand(
+      "calibrate", "Identify the machine's geometry from measurements (the staged plan)");
+  cal_cmd->add_option("--model", calibrate.model, "Model file to start from (JSON)")->required();
+  cal_cmd->add_option("--data", calibrate.data, "Measurement file (CSV)")->required();
+  cal_cmd->add_option("--out", calibrate.out, "Identified model file to write (JSON)")->required();
+  cal_cmd->add_option("--optimizer", calibrate.optimizer,
+                      "gauss-newton, levenberg-marquardt or nlopt:ALGORITHM")
+      ->capture_default_str();
+  cal_cmd->add_flag("--refine", calibrate.refine,
+                    "Add the joint refinement stage (all parameters of each limb at once)");
+  cal_cmd->add_option("--report", calibrate.report, "Write the calibration report (JSON)");
+  cal_cmd->callback([&] {
+    run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); };
+  });
 
   app::InitOptions init;
   CLI::App* init_cmd = app.add_subcommand(

@@ -1,0 +1,113 @@
+#include <fmt/format.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "command_support.h"
+#include "commands.h"
+#include "pkmcal/framework/atomic_file.h"
+#include "pkmcal/framework/calibration.h"
+#include "pkmcal/framework/error.h"
+#include "pkmcal/framework/measurement_csv.h"
+#include "pkmcal/framework/optimizer_registry.h"
+
+namespace pkmcal::app {
+namespace {
+
+nlohmann::json Numbers(const Eigen::VectorXd& v) {
+  nlohmann::json array = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    array.push_back(std::isfinite(v[i]) ? nlohmann::json(v[i]) : nlohmann::json(nullptr));
+  }
+  return array;
+}
+
+nlohmann::json Finite(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+
+// The contract's `calibrate --report` object.
+nlohmann::json ReportJson(const std::string& mechanism, const std::string& optimizer,
+                          const CalibrationResult& result) {
+  nlohmann::json stages = nlohmann::json::array();
+  for (const StageReport& stage : result.stages) {
+    nlohmann::json limbs = nlohmann::json::array();
+    for (const SubProblemReport& part : stage.parts) {
+      nlohmann::json std_dev = nlohmann::json::object();
+      for (const auto& [block, values] : part.std_dev_by_block) {
+        std_dev[block] = Numbers(Eigen::Map<const Eigen::VectorXd>(
+            values.data(), static_cast<Eigen::Index>(values.size())));
+      }
+      limbs.push_back({{"limb", part.limb},
+                       {"iterations", part.summary.iterations},
+                       {"evaluations", part.summary.evaluations},
+                       {"termination", part.summary.TerminationText()},
+                       {"rms_history_m", part.summary.rms_history},
+                       {"rms_m", part.summary.final_rms()},
+                       {"std_dev", std_dev},
+                       {"singular_values", Numbers(part.analysis.singular_values)},
+                       {"condition", Finite(part.analysis.condition)},
+                       {"scaled_condition", Finite(part.analysis.scaled_condition)},
+                       {"residuals", part.analysis.num_residuals},
+                       {"parameters", part.analysis.parameter_names}});
+    }
+    stages.push_back({{"name", stage.name}, {"limbs", limbs}});
+  }
+  return {{"mechanism", mechanism}, {"optimizer", optimizer}, {"stages", stages}};
+}
+
+}  // namespace
+
+int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& optimizers,
+                 const CalibrateOptions& options) {
+  // A bad optimizer name is a usage error before any file is read or written.
+  const std::unique_ptr<Optimizer> optimizer = optimizers.Create(options.optimizer);
+  const LoadedModel model = LoadModel(mechanisms, options.model);
+  auto data = std::make_shared<MeasurementSet>(
+      ReadMeasurementCsv(options.data, model.mechanism->num_actuators()));
+  CalibrationOptions calibration_options;
+  calibration_options.refine = options.refine;
+  const Calibration calibration =
+      Calibrate(*model.mechanism, data, *optimizer, calibration_options);
+
+  for (const StageReport& stage : calibration.result.stages) {
+    for (const SubProblemReport& part : stage.parts) {
+      if (part.summary.termination == Termination::kFailure) {
+        throw Error(fmt::format("stage '{}', {}: {} {}", stage.name, part.label,
+                                optimizer->Name(), part.summary.TerminationText()));
+      }
+    }
+  }
+
+  ModelWriter identified;
+  calibration.identified->WriteIdentified(identified);
+  ModelWriter provenance;
+  provenance.Set("data", options.data);
+  provenance.Set("rows", static_cast<double>(data->rows.size()));
+  provenance.Set("optimizer", optimizer->Name());
+  provenance.Set("refine", options.refine ? "yes" : "no");
+  const ModelFile out = model.file.WithIdentified(std::move(identified))
+                            .WithExtra("calibration", std::move(provenance));
+  const std::vector<std::string> inputs = {options.model, options.data};
+  std::string report;
+  if (!options.report.empty()) {
+    report = ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result).dump(2) + "\n";
+  }
+  WriteFileAtomically(options.out, out.Format(), inputs);
+  if (!report.empty()) WriteFileAtomically(options.report, report, inputs);
+
+  fmt::print("calibrated {} from {} rows of {} with {}\n", model.mechanism->name(),
+             data->rows.size(), options.data, optimizer->Name());
+  fmt::print("{:<18}{:>6}{:>12}{:>16}{:>16}{:>14}\n", "stage", "limb", "iterations",
+             "start rms [m]", "final rms [m]", "condition");
+  for (const StageReport& stage : calibration.result.stages) {
+    for (const SubProblemReport& part : stage.parts) {
+      fmt::print("{:<18}{:>6}{:>12}{:>16.4e}{:>16.4e}{:>14.3e}{}\n", stage.name, part.limb,
+                 part.summary.iterations, part.summary.rms_history.front(),
+                 part.summary.final_rms(), part.analysis.condition,
+                 part.summary.converged() ? "" : "  (" + part.summary.TerminationText() + ")");
+    }
+  }
+  fmt::print("wrote {}{}\n", options.out, report.empty() ? "" : " and " + options.report);
+  return 0;
+}
+
+}  // namespace pkmcal::app
