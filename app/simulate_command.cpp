@@ -35,60 +35,38 @@ int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& option
                                  configurations));
   }
 
-  RandomStream random(options.seed);
-  // The machine measured, in its joint frames, and the reflectors on it.
-  std::unique_ptr<Mechanism> perturbed;
-  ReflectorLayout layout;
-  if (options.perturb > 0.0) {
-    perturbed = model.mechanism->Perturbed(options.perturb, random);
-    layout = OffsetReflectorLayout(perturbed->PlatformRadius(), perturbed->BaseRadius(),
-                                   kReflectorHeight, random);
-  } else {
-    layout = CoincidentReflectorLayout(model.mechanism->PlatformRadius(),
-                                       model.mechanism->BaseRadius());
-  }
-  const Mechanism& machine = perturbed ? *perturbed : *model.mechanism;
-
-  const std::vector<Eigen::VectorXd> grid = InputGrid(actuators, options.grid, range);
-  SimulationResult result = SimulateMeasurements(machine, grid, layout, options.noise, random);
-  result.data.form = options.form == "points" ? MeasurementForm::kPoints : MeasurementForm::kPose;
+  ExperimentOptions experiment_options;
+  experiment_options.levels = options.grid;
+  experiment_options.range = range;
+  experiment_options.noise_sigma = options.noise;
+  experiment_options.perturb = options.perturb;
+  experiment_options.reflector_height = kReflectorHeight;
+  experiment_options.seed = options.seed;
+  SimulatedExperiment experiment = SimulateExperiment(*model.mechanism, experiment_options);
+  const MeasurementForm form =
+      options.form == "points" ? MeasurementForm::kPoints : MeasurementForm::kPose;
 
   std::vector<std::string> comments = {fmt::format(
       "pkmcal simulate: {} from {}, grid {} levels x {} actuators over +-{} m, noise {} m, "
       "perturb {} m, seed {}",
-      machine.name(), options.model, options.grid, actuators, range, options.noise,
+      model.mechanism->name(), options.model, options.grid, actuators, range, options.noise,
       options.perturb, options.seed)};
-  if (result.skipped > 0) {
-    comments.push_back(fmt::format("skipped {} unreachable configurations", result.skipped));
-    std::fprintf(stderr, "pkmcal simulate: skipped %d unreachable configurations of %zu\n",
-                 result.skipped, grid.size());
+  if (experiment.skipped > 0) {
+    comments.push_back(fmt::format("skipped {} unreachable configurations", experiment.skipped));
+    std::fprintf(stderr, "pkmcal simulate: skipped %d unreachable configurations of %.0f\n",
+                 experiment.skipped, configurations);
   }
-
-  // The checkerboard split (seed-notes): grid cells whose level indices sum to an even
-  // number go to --out, odd ones to --split-out; every level stays in both halves.
-  MeasurementSet identify = result.data, holdout = result.data;
-  if (!options.split_out.empty()) {
-    identify.rows.clear();
-    holdout.rows.clear();
-    for (Measurement& m : result.data.rows) {
-      const int index = std::stoi(m.id.substr(1)) - 1;
-      int sum = 0;
-      for (int a = actuators - 1, rest = index; a >= 0; --a, rest /= options.grid) {
-        sum += rest % options.grid;
-      }
-      (sum % 2 == 0 ? identify : holdout).rows.push_back(m);
-    }
-  }
+  MeasurementSet identify = options.split_out.empty() ? experiment.all.data : experiment.identify;
+  MeasurementSet& holdout = experiment.validate;
+  identify.form = holdout.form = form;
   if (identify.rows.empty()) throw Error("simulate: no reachable configuration to write");
 
   const std::vector<std::string> inputs = {options.model};
   std::string truth;
   if (!options.truth_out.empty()) {
     // The true machine in the data's frames: those of the reflector triangles.
-    const std::unique_ptr<Mechanism> in_data_frames =
-        machine.ReExpressed(BaseReflectorFrame(layout), PlatformReflectorFrame(layout));
     ModelWriter identified;
-    in_data_frames->WriteIdentified(identified);
+    experiment.truth->WriteIdentified(identified);
     truth = model.file.WithIdentified(std::move(identified)).Format();
   }
   auto with = [&](std::vector<std::string> c, const char* which) {

@@ -94,6 +94,12 @@ std::vector<Eigen::VectorXd> InputGrid(int num_actuators, int levels, double ran
   return grid;
 }
 
+bool IsEvenGridCell(int index, int num_actuators, int levels) {
+  int sum = 0;
+  for (int a = 0; a < num_actuators; ++a, index /= levels) sum += index % levels;
+  return sum % 2 == 0;
+}
+
 SimulationResult SimulateMeasurements(const Mechanism& machine,
                                       const std::vector<Eigen::VectorXd>& inputs,
                                       const ReflectorLayout& layout, double noise_sigma,
@@ -128,8 +134,50 @@ SimulationResult SimulateMeasurements(const Mechanism& machine,
     m.pose = RelativePose(*base, *tool);
     m.points = points;
     result.data.rows.push_back(std::move(m));
+    result.configuration.push_back(static_cast<int>(k));
   }
   return result;
+}
+
+SimulatedExperiment SimulateExperiment(const Mechanism& model, const ExperimentOptions& options) {
+  RandomStream random(options.seed);
+  SimulatedExperiment experiment;
+  std::unique_ptr<Mechanism> perturbed;
+  if (options.perturb > 0.0) {
+    perturbed = model.Perturbed(options.perturb, random);
+    experiment.layout = OffsetReflectorLayout(perturbed->PlatformRadius(), perturbed->BaseRadius(),
+                                              options.reflector_height, random);
+  } else {
+    experiment.layout = CoincidentReflectorLayout(model.PlatformRadius(), model.BaseRadius());
+  }
+  const Mechanism& machine = perturbed ? *perturbed : model;
+  const int actuators = model.num_actuators();
+  experiment.all = SimulateMeasurements(machine, InputGrid(actuators, options.levels, options.range),
+                                        experiment.layout, options.noise_sigma, random);
+  experiment.skipped = experiment.all.skipped;
+  experiment.truth = machine.ReExpressed(BaseReflectorFrame(experiment.layout),
+                                         PlatformReflectorFrame(experiment.layout));
+  experiment.identify.source = experiment.validate.source = "simulation";
+  for (size_t row = 0; row < experiment.all.data.rows.size(); ++row) {
+    const bool even = IsEvenGridCell(experiment.all.configuration[row], actuators, options.levels);
+    (even ? experiment.identify : experiment.validate).rows.push_back(experiment.all.data.rows[row]);
+  }
+  return experiment;
+}
+
+MeasurementSet NoiseFreePoses(const Mechanism& machine, const MeasurementSet& rows) {
+  MeasurementSet exact;
+  exact.source = rows.source;
+  exact.form = MeasurementForm::kPose;
+  for (const Measurement& m : rows.rows) {
+    const ForwardKinematicsResult fk = SolveForwardKinematics(machine, m.inputs);
+    if (!fk.converged()) continue;
+    Measurement copy = m;
+    copy.pose = fk.pose;
+    copy.points.reset();
+    exact.rows.push_back(std::move(copy));
+  }
+  return exact;
 }
 
 }  // namespace pkmcal

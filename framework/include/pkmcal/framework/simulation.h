@@ -4,6 +4,8 @@
 // coordinate, frames from the reflectors by Eqs. (22)-(23).
 
 #include <Eigen/Core>
+#include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "pkmcal/framework/measurement.h"
@@ -44,9 +46,15 @@ Pose BaseReflectorFrame(const ReflectorLayout& layout);
 /// in the seed's Eq. (24) order (the last actuator fastest). levels = 1 gives the centre.
 std::vector<Eigen::VectorXd> InputGrid(int num_actuators, int levels, double range);
 
+/// The checkerboard split of a grid (seed-notes): whether configuration `index` (0-based, in
+/// InputGrid's order) has an even sum of level indices. Even cells identify, odd ones
+/// validate; every input level stays in both halves.
+bool IsEvenGridCell(int index, int num_actuators, int levels);
+
 struct SimulationResult {
   MeasurementSet data;  ///< rows with pose and reflector points (either form can be written)
   int skipped = 0;      ///< configurations where forward kinematics failed (unreachable)
+  std::vector<int> configuration;  ///< each row's 0-based index in the input list
 };
 
 /// Measures `machine` (geometry in its joint frames {S}, {T}) at each input: forward
@@ -57,5 +65,33 @@ SimulationResult SimulateMeasurements(const Mechanism& machine,
                                       const std::vector<Eigen::VectorXd>& inputs,
                                       const ReflectorLayout& layout, double noise_sigma,
                                       RandomStream& random);
+
+/// A calibration experiment in simulation, as in the seed's Section 4.
+struct ExperimentOptions {
+  int levels = 6;            ///< grid levels per actuator (Eq. 24: 6)
+  double range = 0.075;      ///< inputs over [-range, range] (m or rad)
+  double noise_sigma = 0.0;  ///< tracker noise per reflector coordinate (m)
+  /// Manufacturing errors of about this size (m); 0 measures the model as it is, with
+  /// reflector frames equal to its own frames.
+  double perturb = 0.0;
+  double reflector_height = 0.024;  ///< platform reflectors above the joints (m), if perturbed
+  std::uint64_t seed = 1;
+};
+
+struct SimulatedExperiment {
+  std::unique_ptr<Mechanism> truth;  ///< the machine measured, in the data's frames
+  ReflectorLayout layout;
+  SimulationResult all;              ///< every reachable configuration
+  MeasurementSet identify, validate; ///< the checkerboard halves of `all`
+  int skipped = 0;
+};
+
+/// Draws, in this order from one seeded stream, the perturbed machine, the reflector layout
+/// and the tracker noise; measures the grid; splits it as a checkerboard.
+SimulatedExperiment SimulateExperiment(const Mechanism& model, const ExperimentOptions& options);
+
+/// The same inputs measured without noise: FK of `machine` at each row's inputs (rows whose
+/// FK fails are dropped).
+MeasurementSet NoiseFreePoses(const Mechanism& machine, const MeasurementSet& rows);
 
 }  // namespace pkmcal
