@@ -1,6 +1,9 @@
-// The geometric constraints' residuals and Jacobians; the math is in each header.
+// The geometric constraints' residuals and Jacobians; the math is in each header. Each
+// constraint holds a batch of measurements, one residual (three for a line) per measurement,
+// Jacobians row-major with one row per residual.
 #include <Eigen/Core>
 #include <cmath>
+#include <stdexcept>
 
 #include "pkmcal/constraints/planar_point_on_circle.h"
 #include "pkmcal/constraints/point_on_line.h"
@@ -9,7 +12,9 @@
 
 namespace pkmcal {
 namespace {
+
 using Vec3 = Eigen::Map<const Eigen::Vector3d>;
+
 void Put(double* out, const Eigen::RowVector3d& row) {
   Eigen::Map<Eigen::RowVector3d> target(out);
   target = row;
@@ -18,47 +23,79 @@ void PutMatrix(double* out, const Eigen::Matrix3d& matrix) {
   Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> target(out);
   target = matrix;
 }
+void CheckSizes(size_t measurements, size_t inputs) {
+  if (measurements != inputs) throw std::invalid_argument("one input per measurement is needed");
+}
+
 }  // namespace
+
+PointOnSlidingSphere::PointOnSlidingSphere(std::vector<Pose> platform_poses,
+                                           std::vector<double> inputs)
+    : poses_(std::move(platform_poses)), inputs_(std::move(inputs)) {
+  CheckSizes(poses_.size(), inputs_.size());
+}
+
+PointOnGrowingSphere::PointOnGrowingSphere(std::vector<Pose> platform_poses,
+                                           std::vector<double> inputs)
+    : poses_(std::move(platform_poses)), inputs_(std::move(inputs)) {
+  CheckSizes(poses_.size(), inputs_.size());
+}
+
+PlanarPointOnSlidingCircle::PlanarPointOnSlidingCircle(std::vector<Eigen::Vector2d> points,
+                                                       std::vector<double> inputs)
+    : points_(std::move(points)), inputs_(std::move(inputs)) {
+  CheckSizes(points_.size(), inputs_.size());
+}
 
 void PointOnPlane::Evaluate(const double* const* blocks, double* residuals,
                             double* const* jacobians) const {
   const Vec3 n(blocks[0]), s(blocks[2]);
   const double d = blocks[1][0];
-  const Eigen::Vector3d point = pose_.rotation * s + pose_.position;
-  residuals[0] = n.dot(point) - d;
-  if (!jacobians) return;
-  if (jacobians[0]) Put(jacobians[0], point.transpose());
-  if (jacobians[1]) jacobians[1][0] = -1.0;
-  if (jacobians[2]) Put(jacobians[2], n.transpose() * pose_.rotation);
+  for (size_t k = 0; k < poses_.size(); ++k) {
+    const Pose& pose = poses_[k];
+    const Eigen::Vector3d point = pose.rotation * s + pose.position;
+    residuals[k] = n.dot(point) - d;
+    if (!jacobians) continue;
+    if (jacobians[0]) Put(jacobians[0] + 3 * k, point.transpose());
+    if (jacobians[1]) jacobians[1][k] = -1.0;
+    if (jacobians[2]) Put(jacobians[2] + 3 * k, n.transpose() * pose.rotation);
+  }
 }
 
 void PointOnSlidingSphere::Evaluate(const double* const* blocks, double* residuals,
                                     double* const* jacobians) const {
   const Vec3 s(blocks[0]), Q(blocks[1]), qhat(blocks[2]);
   const double l = blocks[3][0];
-  const Eigen::Vector3d e = pose_.rotation * s + pose_.position - Q - input_ * qhat;
-  const double length = e.norm();
-  residuals[0] = length - l;
-  if (!jacobians) return;
-  const Eigen::RowVector3d direction = e.transpose() / length;
-  if (jacobians[0]) Put(jacobians[0], direction * pose_.rotation);
-  if (jacobians[1]) Put(jacobians[1], -direction);
-  if (jacobians[2]) Put(jacobians[2], -input_ * direction);
-  if (jacobians[3]) jacobians[3][0] = -1.0;
+  for (size_t k = 0; k < poses_.size(); ++k) {
+    const Pose& pose = poses_[k];
+    const double q = inputs_[k];
+    const Eigen::Vector3d e = pose.rotation * s + pose.position - Q - q * qhat;
+    const double length = e.norm();
+    residuals[k] = length - l;
+    if (!jacobians) continue;
+    const Eigen::RowVector3d direction = e.transpose() / length;
+    if (jacobians[0]) Put(jacobians[0] + 3 * k, direction * pose.rotation);
+    if (jacobians[1]) Put(jacobians[1] + 3 * k, -direction);
+    if (jacobians[2]) Put(jacobians[2] + 3 * k, -q * direction);
+    if (jacobians[3]) jacobians[3][k] = -1.0;
+  }
 }
 
 void PointOnGrowingSphere::Evaluate(const double* const* blocks, double* residuals,
                                     double* const* jacobians) const {
   const Vec3 s(blocks[0]), A(blocks[1]);
   const double L = blocks[2][0];
-  const Eigen::Vector3d e = pose_.rotation * s + pose_.position - A;
-  const double length = e.norm();
-  residuals[0] = length - (L + input_);
-  if (!jacobians) return;
-  const Eigen::RowVector3d direction = e.transpose() / length;
-  if (jacobians[0]) Put(jacobians[0], direction * pose_.rotation);
-  if (jacobians[1]) Put(jacobians[1], -direction);
-  if (jacobians[2]) jacobians[2][0] = -1.0;
+  for (size_t k = 0; k < poses_.size(); ++k) {
+    const Pose& pose = poses_[k];
+    const Eigen::Vector3d e = pose.rotation * s + pose.position - A;
+    const double length = e.norm();
+    residuals[k] = length - (L + inputs_[k]);
+    if (!jacobians) continue;
+    const Eigen::RowVector3d direction = e.transpose() / length;
+    if (jacobians[0]) Put(jacobians[0] + 3 * k, direction * pose.rotation);
+    if (jacobians[1]) Put(jacobians[1] + 3 * k, -direction);
+    if (jacobians[2]) jacobians[2][k] = -1.0;
+  }
 }
 
 void PlanarPointOnSlidingCircle::Evaluate(const double* const* blocks, double* residuals,
@@ -66,31 +103,38 @@ void PlanarPointOnSlidingCircle::Evaluate(const double* const* blocks, double* r
   const Eigen::Map<const Eigen::Vector2d> r_Q(blocks[0]);
   const double phi = blocks[1][0], l = blocks[2][0];
   const Eigen::Vector2d direction(std::cos(phi), std::sin(phi));
-  const Eigen::Vector2d e = r_Q + input_ * direction - point_;
-  const double length = e.norm();
-  residuals[0] = length - l;
-  if (!jacobians) return;
-  const Eigen::Vector2d unit = e / length;
-  if (jacobians[0]) {
-    jacobians[0][0] = unit.x();
-    jacobians[0][1] = unit.y();
+  const Eigen::Vector2d normal(-direction.y(), direction.x());
+  for (size_t k = 0; k < points_.size(); ++k) {
+    const double q = inputs_[k];
+    const Eigen::Vector2d e = r_Q + q * direction - points_[k];
+    const double length = e.norm();
+    residuals[k] = length - l;
+    if (!jacobians) continue;
+    const Eigen::Vector2d unit = e / length;
+    if (jacobians[0]) {
+      jacobians[0][2 * k] = unit.x();
+      jacobians[0][2 * k + 1] = unit.y();
+    }
+    if (jacobians[1]) jacobians[1][k] = q * unit.dot(normal);
+    if (jacobians[2]) jacobians[2][k] = -1.0;
   }
-  if (jacobians[1]) jacobians[1][0] = input_ * unit.dot(Eigen::Vector2d(-direction.y(), direction.x()));
-  if (jacobians[2]) jacobians[2][0] = -1.0;
 }
 
 void PointOnLine::Evaluate(const double* const* blocks, double* residuals,
                            double* const* jacobians) const {
   const Vec3 s(blocks[0]), c(blocks[1]), u(blocks[2]);
-  const Eigen::Vector3d w = pose_.rotation * s + pose_.position - c;
   const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - u * u.transpose();
-  Eigen::Map<Eigen::Vector3d> offset(residuals);
-  offset = projector * w;
-  if (!jacobians) return;
-  if (jacobians[0]) PutMatrix(jacobians[0], Eigen::Matrix3d(projector * pose_.rotation));
-  if (jacobians[1]) PutMatrix(jacobians[1], Eigen::Matrix3d(-projector));
-  if (jacobians[2]) {
-    PutMatrix(jacobians[2], Eigen::Matrix3d(-u.dot(w) * Eigen::Matrix3d::Identity() - u * w.transpose()));
+  for (size_t k = 0; k < poses_.size(); ++k) {
+    const Pose& pose = poses_[k];
+    const Eigen::Vector3d w = pose.rotation * s + pose.position - c;
+    Eigen::Map<Eigen::Vector3d> offset(residuals + 3 * k);
+    offset = projector * w;
+    if (!jacobians) continue;
+    if (jacobians[0]) PutMatrix(jacobians[0] + 9 * k, projector * pose.rotation);
+    if (jacobians[1]) PutMatrix(jacobians[1] + 9 * k, -projector);
+    if (jacobians[2]) {
+      PutMatrix(jacobians[2] + 9 * k, -u.dot(w) * Eigen::Matrix3d::Identity() - u * w.transpose());
+    }
   }
 }
 

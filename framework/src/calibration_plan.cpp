@@ -5,7 +5,6 @@
 
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/strong_components.hpp>
-#include <boost/graph/topological_sort.hpp>
 #include <map>
 #include <set>
 
@@ -92,9 +91,25 @@ std::vector<int> CalibrationPlan::Order() const {
   std::map<std::string, int> index;
   for (size_t i = 0; i < stages_.size(); ++i) index[stages_[i].name] = static_cast<int>(i);
   const Graph graph = BuildGraph(stages_, index);
-  std::vector<int> reversed;
-  boost::topological_sort(graph, std::back_inserter(reversed));
-  return {reversed.rbegin(), reversed.rend()};
+  // Kahn's algorithm over the graph, always taking the earliest-declared ready stage, so that
+  // independent stages keep their declaration order.
+  std::vector<int> in_degree(stages_.size(), 0);
+  for (auto [e, end] = boost::edges(graph); e != end; ++e) ++in_degree[boost::target(*e, graph)];
+  std::set<int> ready;
+  for (size_t i = 0; i < stages_.size(); ++i) {
+    if (in_degree[i] == 0) ready.insert(static_cast<int>(i));
+  }
+  std::vector<int> order;
+  while (!ready.empty()) {
+    const int next = *ready.begin();
+    ready.erase(ready.begin());
+    order.push_back(next);
+    for (auto [e, end] = boost::out_edges(next, graph); e != end; ++e) {
+      const int child = static_cast<int>(boost::target(*e, graph));
+      if (--in_degree[child] == 0) ready.insert(child);
+    }
+  }
+  return order;
 }
 
 std::unique_ptr<ParameterStore> CopyStore(const ParameterStore& store) {

@@ -1,6 +1,6 @@
 #include "pkmcal/framework/identification_analysis.h"
 
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 #include <cmath>
 #include <limits>
@@ -18,33 +18,32 @@ IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem)
   const double inf = std::numeric_limits<double>::infinity();
   if (n == 0) return analysis;
 
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);
-  analysis.singular_values = svd.singularValues();
-  const double smax = analysis.singular_values.size() ? analysis.singular_values[0] : 0.0;
+  // Singular values of J are the square roots of the normal matrix's eigenvalues.
+  const Eigen::MatrixXd normal = J.transpose() * J;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(normal, Eigen::EigenvaluesOnly);
+  analysis.singular_values = raw.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
+  const double smax = analysis.singular_values[0];
   const double smin = m >= n ? analysis.singular_values[n - 1] : 0.0;
   analysis.condition = smin > 0 ? smax / smin : inf;
 
-  // Rank on the column-scaled Jacobian: the columns mix metres and radians.
-  Eigen::VectorXd norms = J.colwise().norm();
-  Eigen::MatrixXd scaled = J;
-  for (int k = 0; k < n; ++k) {
-    if (norms[k] > 0) scaled.col(k) /= norms[k];
-  }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> scaled_svd(scaled, Eigen::ComputeFullV);
-  const Eigen::VectorXd& sv = scaled_svd.singularValues();
-  const double scaled_min = m >= n ? sv[n - 1] : 0.0;
-  analysis.scaled_condition = scaled_min > 0 ? sv[0] / scaled_min : inf;
+  // Rank on the column-scaled problem: the columns mix metres and radians.
+  const Eigen::VectorXd norms = normal.diagonal().cwiseSqrt();
+  Eigen::VectorXd inverse_norms(n);
+  for (int k = 0; k < n; ++k) inverse_norms[k] = norms[k] > 0 ? 1.0 / norms[k] : 0.0;
+  const Eigen::MatrixXd scaled = inverse_norms.asDiagonal() * normal * inverse_norms.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scaled);
+  const Eigen::VectorXd scaled_sv = eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
+  const double scaled_min = m >= n ? scaled_sv[0] : 0.0;
+  analysis.scaled_condition = scaled_min > 0 ? scaled_sv[n - 1] / scaled_min : inf;
   analysis.rank_deficient = m < n || (norms.array() == 0.0).any() ||
                             !(analysis.scaled_condition <= kRankDeficientScaledCondition);
   if (analysis.rank_deficient) {
     std::vector<bool> named(n, false);
     for (int k = 0; k < n; ++k) named[k] = norms[k] == 0.0;
-    // Every right singular vector of a (near-)zero singular value spans the null space.
     for (int j = 0; j < n; ++j) {
-      const double s = j < sv.size() ? sv[j] : 0.0;
-      if (!(s * kRankDeficientScaledCondition < sv[0]) && j < std::min(m, n)) continue;
-      const Eigen::VectorXd v = scaled_svd.matrixV().col(j);
-      for (int k = 0; k < n; ++k) named[k] = named[k] || std::abs(v[k]) > 0.2;
+      const bool null = m < n ? j < n - m : false;
+      if (!null && scaled_sv[j] * kRankDeficientScaledCondition >= scaled_sv[n - 1]) continue;
+      for (int k = 0; k < n; ++k) named[k] = named[k] || std::abs(eigen.eigenvectors()(k, j)) > 0.2;
     }
     for (int k = 0; k < n; ++k) {
       if (named[k]) analysis.null_space.push_back(analysis.parameter_names[k]);
@@ -52,10 +51,13 @@ IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem)
     analysis.std_dev = Eigen::VectorXd::Constant(n, inf);
     return analysis;
   }
+  // Covariance s^2 (J^T J)^-1 in the tangent space, through the scaled eigen-decomposition.
   const double variance = m > n ? r.squaredNorm() / (m - n) : 0.0;
-  const Eigen::MatrixXd covariance =
-      variance * (J.transpose() * J).ldlt().solve(Eigen::MatrixXd::Identity(n, n));
-  analysis.std_dev = covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+  const Eigen::MatrixXd& V = eigen.eigenvectors();
+  const Eigen::VectorXd scaled_variances =
+      (V.array().square().matrix() * eigen.eigenvalues().cwiseInverse());
+  analysis.std_dev =
+      (variance * scaled_variances).cwiseMax(0.0).cwiseSqrt().cwiseProduct(inverse_norms);
   return analysis;
 }
 

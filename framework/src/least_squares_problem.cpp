@@ -11,30 +11,42 @@ namespace pkmcal {
 
 void LeastSquaresProblem::AddTerm(std::shared_ptr<const Constraint> constraint,
                                   const std::vector<std::string>& block_names) {
+  std::vector<ParameterBlock*> blocks;
+  blocks.reserve(block_names.size());
+  for (size_t k = 0; k < block_names.size(); ++k) {
+    if (!store_->Has(block_names[k])) {
+      const std::vector<std::string> roles = constraint->BlockRoles();
+      throw Error(fmt::format("constraint {} needs block '{}' ({}), which no stage provides",
+                              constraint->Name(), block_names[k],
+                              k < roles.size() ? roles[k] : "?"));
+    }
+    blocks.push_back(&store_->Get(block_names[k]));
+  }
+  AddTermOnBlocks(std::move(constraint), blocks);
+}
+
+void LeastSquaresProblem::AddTermOnBlocks(std::shared_ptr<const Constraint> constraint,
+                                          const std::vector<ParameterBlock*>& blocks) {
   const std::vector<int> sizes = constraint->BlockSizes();
-  const std::vector<std::string> roles = constraint->BlockRoles();
-  if (sizes.size() != block_names.size()) {
+  if (sizes.size() != blocks.size()) {
     throw Error(fmt::format("constraint {} reads {} blocks, {} given", constraint->Name(),
-                            sizes.size(), block_names.size()));
+                            sizes.size(), blocks.size()));
   }
   Term term;
   term.constraint = std::move(constraint);
+  term.blocks = blocks;
   for (size_t k = 0; k < sizes.size(); ++k) {
-    if (!store_->Has(block_names[k])) {
-      throw Error(fmt::format("constraint {} needs block '{}' ({}), which no stage provides",
-                              term.constraint->Name(), block_names[k], roles[k]));
-    }
-    ParameterBlock& block = store_->Get(block_names[k]);
-    if (block.value.size() != sizes[k]) {
+    if (blocks[k]->value.size() != sizes[k]) {
+      const std::vector<std::string> roles = term.constraint->BlockRoles();
       throw Error(fmt::format("constraint {}: block '{}' ({}) has {} values, expected {}",
-                              term.constraint->Name(), block_names[k], roles[k],
-                              block.value.size(), sizes[k]));
+                              term.constraint->Name(), blocks[k]->name,
+                              k < roles.size() ? roles[k] : "?", blocks[k]->value.size(),
+                              sizes[k]));
     }
-    term.blocks.push_back(&block);
   }
   num_residuals_ += term.constraint->NumResiduals();
+  if (!terms_dirty_) IndexTerm(term);
   terms_.push_back(std::move(term));
-  Reindex();
 }
 
 void LeastSquaresProblem::SetFree(const std::string& block_name) {
@@ -51,21 +63,21 @@ void LeastSquaresProblem::Reindex() {
     free_offsets_.push_back(tangent_size_);
     tangent_size_ += block->manifold->TangentSize();
   }
-  max_blocks_per_term_ = 0;
-  max_jacobian_size_ = 0;
-  for (Term& term : terms_) {
-    term.tangent_offsets.assign(term.blocks.size(), -1);
-    term.free_index.assign(term.blocks.size(), -1);
-    max_blocks_per_term_ = std::max(max_blocks_per_term_, static_cast<int>(term.blocks.size()));
-    for (size_t k = 0; k < term.blocks.size(); ++k) {
-      max_jacobian_size_ =
-          std::max(max_jacobian_size_, static_cast<int>(term.constraint->NumResiduals() *
-                                                        term.blocks[k]->value.size()));
-      for (size_t f = 0; f < free_blocks_.size(); ++f) {
-        if (free_blocks_[f] == term.blocks[k]) {
-          term.tangent_offsets[k] = free_offsets_[f];
-          term.free_index[k] = static_cast<int>(f);
-        }
+  terms_dirty_ = true;  // terms are re-indexed by the next evaluation
+}
+
+void LeastSquaresProblem::IndexTerm(Term& term) const {
+  term.tangent_offsets.assign(term.blocks.size(), -1);
+  term.free_index.assign(term.blocks.size(), -1);
+  max_blocks_per_term_ = std::max(max_blocks_per_term_, static_cast<int>(term.blocks.size()));
+  for (size_t k = 0; k < term.blocks.size(); ++k) {
+    max_jacobian_size_ = std::max(
+        max_jacobian_size_,
+        static_cast<int>(term.constraint->NumResiduals() * term.blocks[k]->value.size()));
+    for (size_t f = 0; f < free_blocks_.size(); ++f) {
+      if (free_blocks_[f] == term.blocks[k]) {
+        term.tangent_offsets[k] = free_offsets_[f];
+        term.free_index[k] = static_cast<int>(f);
       }
     }
   }
@@ -83,6 +95,10 @@ std::vector<std::string> LeastSquaresProblem::TangentNames() const {
 }
 
 void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const {
+  if (terms_dirty_) {
+    for (Term& term : terms_) IndexTerm(term);
+    terms_dirty_ = false;
+  }
   residuals->resize(num_residuals_);
   if (J) J->setZero(num_residuals_, tangent_size_);
   // Per-block ambient-to-tangent maps, once per evaluation; one scratch Jacobian per block
@@ -93,11 +109,13 @@ void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* 
       plus_jacobians.push_back(block->manifold->PlusJacobian(block->value));
     }
   }
-  std::vector<std::vector<double>> scratch(max_blocks_per_term_,
-                                           std::vector<double>(max_jacobian_size_));
-  std::vector<const double*> values(max_blocks_per_term_);
-  std::vector<double*> jacobian_pointers(max_blocks_per_term_);
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  std::vector<std::vector<double>>& scratch = workspace_.scratch;
+  scratch.resize(max_blocks_per_term_);
+  for (std::vector<double>& buffer : scratch) buffer.resize(max_jacobian_size_);
+  std::vector<const double*>& values = workspace_.values;
+  std::vector<double*>& jacobian_pointers = workspace_.jacobians;
+  values.resize(max_blocks_per_term_);
+  jacobian_pointers.resize(max_blocks_per_term_);
   int row = 0;
   for (const Term& term : terms_) {
     const int m = term.constraint->NumResiduals();
@@ -109,9 +127,10 @@ void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* 
     if (J) {
       for (size_t k = 0; k < term.blocks.size(); ++k) {
         if (term.free_index[k] < 0) continue;
+        // J(rows, tangent) += ambient (m x a, row-major) * P (a x t): the chain rule.
+        using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
         const Eigen::MatrixXd& P = plus_jacobians[term.free_index[k]];
-        const Eigen::Map<const RowMajor> ambient(scratch[k].data(), m,
-                                                 term.blocks[k]->value.size());
+        const Eigen::Map<const RowMajor> ambient(scratch[k].data(), m, P.rows());
         J->block(row, term.tangent_offsets[k], m, P.cols()).noalias() += ambient * P;
       }
     }

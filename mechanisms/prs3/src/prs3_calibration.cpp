@@ -20,6 +20,26 @@ Eigen::Vector3d Vector(const ParameterStore& store, const std::string& name) {
   return store.Get(name).value;
 }
 
+std::vector<ParameterBlock*> Lookup(ParameterStore& store, const std::vector<std::string>& names) {
+  std::vector<ParameterBlock*> blocks;
+  for (const std::string& name : names) blocks.push_back(&store.Get(name));
+  return blocks;
+}
+
+std::vector<Pose> Poses(const MeasurementSet& data) {
+  std::vector<Pose> poses;
+  poses.reserve(data.rows.size());
+  for (const Measurement& m : data.rows) poses.push_back(m.pose);
+  return poses;
+}
+
+std::vector<double> Inputs(const MeasurementSet& data, int limb) {
+  std::vector<double> inputs;
+  inputs.reserve(data.rows.size());
+  for (const Measurement& m : data.rows) inputs.push_back(m.inputs[limb - 1]);
+  return inputs;
+}
+
 // The limb plane's local frame {O_i} of Eq. (12): origin O_i = d n, x axis towards the
 // projection of the slider's foot point onto the plane, z = n, y = z x x.
 Pose LimbPlaneFrame(const Eigen::Vector3d& n, double d, const Eigen::Vector3d& foot) {
@@ -40,9 +60,8 @@ SubProblem LimbPlaneProblem(const ParameterStore& parameters, const MeasurementS
   for (const char* role : {"n", "d", "s"}) part.blocks->Add(parameters.Get(Block(limb, role)));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
   const std::vector<std::string> names = {Block(limb, "n"), Block(limb, "d"), Block(limb, "s")};
-  for (const Measurement& m : data.rows) {
-    part.problem->AddTerm(std::make_shared<PointOnPlane>(m.pose), names);
-  }
+  part.problem->AddTermOnBlocks(std::make_shared<PointOnPlane>(Poses(data)),
+                                Lookup(*part.blocks, names));
   for (const std::string& name : names) part.problem->SetFree(name);
   part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
     for (const std::string& name : names) out.Put(solved.Get(name));
@@ -66,16 +85,20 @@ SubProblem PlanarLinkageProblem(const ParameterStore& parameters, const Measurem
   const Eigen::Vector3d qhat_local = to_local.rotation * qhat;
   const std::string r_Q = Block(limb, "r_Q"), phi = Block(limb, "phi"), l = Block(limb, "l");
   part.blocks->AddEuclidean(r_Q, Q_local.head<2>());
-  part.blocks->Add({phi, Eigen::VectorXd::Constant(1, std::atan2(qhat_local.y(), qhat_local.x())),
-                    std::make_shared<AngleManifold>(), {}, {}});
+  part.blocks->Add({phi,
+                    Eigen::VectorXd::Constant(1, std::atan2(qhat_local.y(), qhat_local.x())),
+                    std::make_shared<AngleManifold>(),
+                    {},
+                    {}});
   part.blocks->Add(parameters.Get(l));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
+  std::vector<Eigen::Vector2d> joints;
   for (const Measurement& m : data.rows) {
-    const Eigen::Vector3d joint = to_local.Apply(m.pose.Apply(s));  // rbar_S in {O_i}
-    part.problem->AddTerm(
-        std::make_shared<PlanarPointOnSlidingCircle>(joint.head<2>(), m.inputs[limb - 1]),
-        {r_Q, phi, l});
+    joints.push_back(to_local.Apply(m.pose.Apply(s)).head<2>());  // rbar_S in {O_i}
   }
+  part.problem->AddTermOnBlocks(
+      std::make_shared<PlanarPointOnSlidingCircle>(std::move(joints), Inputs(data, limb)),
+      Lookup(*part.blocks, {r_Q, phi, l}));
   for (const std::string& name : {r_Q, phi, l}) part.problem->SetFree(name);
   part.write_back = [frame, limb, r_Q, phi, l](const ParameterStore& solved, ParameterStore& out) {
     // Eq. (16): back to {S}, the 2-D r_Q padded to 3-D.
@@ -102,16 +125,20 @@ SubProblem LimbRefinementProblem(const ParameterStore& parameters, const Measure
   part.blocks->Add(parameters.Get(s));
   // Q and qhat move within the plane step 2 found: their out-of-plane components change the
   // link lengths only to second order, a null direction of this problem.
-  part.blocks->Add({Q, parameters.Get(Q).value, std::make_shared<PointInPlaneManifold>(normal), {}, {}});
   part.blocks->Add(
-      {qhat, parameters.Get(qhat).value, std::make_shared<DirectionInPlaneManifold>(normal), {}, {}});
+      {Q, parameters.Get(Q).value, std::make_shared<PointInPlaneManifold>(normal), {}, {}});
+  part.blocks->Add({qhat,
+                    parameters.Get(qhat).value,
+                    std::make_shared<DirectionInPlaneManifold>(normal),
+                    {},
+                    {}});
   part.blocks->Add(parameters.Get(l));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
-  for (const Measurement& m : data.rows) {
-    part.problem->AddTerm(std::make_shared<PointOnPlane>(m.pose), {n, d, s});
-    part.problem->AddTerm(std::make_shared<PointOnSlidingSphere>(m.pose, m.inputs[limb - 1]),
-                          {s, Q, qhat, l});
-  }
+  part.problem->AddTermOnBlocks(std::make_shared<PointOnPlane>(Poses(data)),
+                                Lookup(*part.blocks, {n, d, s}));
+  part.problem->AddTermOnBlocks(
+      std::make_shared<PointOnSlidingSphere>(Poses(data), Inputs(data, limb)),
+      Lookup(*part.blocks, {s, Q, qhat, l}));
   const std::vector<std::string> names = {n, d, s, Q, qhat, l};
   for (const std::string& name : names) part.problem->SetFree(name);
   part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
@@ -130,9 +157,9 @@ std::vector<std::string> LimbBlocks(std::initializer_list<const char*> roles) {
 
 }  // namespace
 
-std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(
-    const Prs3Geometry& start, std::shared_ptr<const MeasurementSet> data,
-    const CalibrationOptions& options) {
+std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(const Prs3Geometry& start,
+                                                         std::shared_ptr<const MeasurementSet> data,
+                                                         const CalibrationOptions& options) {
   auto plan = std::make_unique<CalibrationPlan>();
   for (int limb = 1; limb <= 3; ++limb) {
     const Prs3Limb& g = start.limbs[limb - 1];
@@ -150,15 +177,20 @@ std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(
       return parts;
     };
   };
-  plan->AddStage({kLimbPlanesStage, {}, LimbBlocks({"n", "d", "s"}), LimbBlocks({"n", "d", "s"}),
+  plan->AddStage({kLimbPlanesStage,
+                  {},
+                  LimbBlocks({"n", "d", "s"}),
+                  LimbBlocks({"n", "d", "s"}),
                   per_limb(&LimbPlaneProblem)});
-  plan->AddStage({kPlanarLinkagesStage, {kLimbPlanesStage},
-                  LimbBlocks({"n", "d", "s", "Q", "qhat", "l"}), LimbBlocks({"Q", "qhat", "l"}),
+  plan->AddStage({kPlanarLinkagesStage,
+                  {kLimbPlanesStage},
+                  LimbBlocks({"n", "d", "s", "Q", "qhat", "l"}),
+                  LimbBlocks({"Q", "qhat", "l"}),
                   per_limb(&PlanarLinkageProblem)});
   if (options.refine) {
     const std::vector<std::string> all = LimbBlocks({"n", "d", "s", "Q", "qhat", "l"});
-    plan->AddStage({kLimbRefinementStage, {kPlanarLinkagesStage}, all, all,
-                    per_limb(&LimbRefinementProblem)});
+    plan->AddStage(
+        {kLimbRefinementStage, {kPlanarLinkagesStage}, all, all, per_limb(&LimbRefinementProblem)});
   }
   return plan;
 }

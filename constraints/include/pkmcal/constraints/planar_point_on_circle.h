@@ -7,6 +7,7 @@
 //   J_r_rQ = e^T / |e|,  J_r_phi = q e^T [-sin phi, cos phi] / |e|,  J_r_l = -1.
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "pkmcal/framework/constraint.h"
 
@@ -15,17 +16,19 @@ namespace pkmcal {
 class PlanarPointOnSlidingCircle final : public Constraint {
  public:
   PlanarPointOnSlidingCircle(const Eigen::Vector2d& point, double input)
-      : point_(point), input_(input) {}
+      : points_{point}, inputs_{input} {}
+  /// One residual per measurement: point k with input k.
+  PlanarPointOnSlidingCircle(std::vector<Eigen::Vector2d> points, std::vector<double> inputs);
   std::string Name() const override { return "planar-point-on-sliding-circle"; }
-  int NumResiduals() const override { return 1; }
+  int NumResiduals() const override { return static_cast<int>(points_.size()); }
   std::vector<int> BlockSizes() const override { return {2, 1, 1}; }
   std::vector<std::string> BlockRoles() const override { return {"r_Q", "phi", "l"}; }
   void Evaluate(const double* const* blocks, double* residuals,
                 double* const* jacobians) const override;
 
  private:
-  Eigen::Vector2d point_;
-  double input_;
+  std::vector<Eigen::Vector2d> points_;
+  std::vector<double> inputs_;
 };
 
 }  // namespace pkmcal

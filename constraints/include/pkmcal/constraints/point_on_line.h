@@ -7,22 +7,26 @@
 //   J_r_s = (I - u u^T) R,  J_r_c = -(I - u u^T),  J_r_u = -(u.w) I - u w^T.
 
 #include "pkmcal/framework/constraint.h"
+#include <vector>
+
 #include "pkmcal/framework/pose.h"
 
 namespace pkmcal {
 
 class PointOnLine final : public Constraint {
  public:
-  explicit PointOnLine(const Pose& platform_pose) : pose_(platform_pose) {}
+  explicit PointOnLine(const Pose& platform_pose) : poses_{platform_pose} {}
+  /// Three residuals per measured pose.
+  explicit PointOnLine(std::vector<Pose> platform_poses) : poses_(std::move(platform_poses)) {}
   std::string Name() const override { return "point-on-line"; }
-  int NumResiduals() const override { return 3; }
+  int NumResiduals() const override { return 3 * static_cast<int>(poses_.size()); }
   std::vector<int> BlockSizes() const override { return {3, 3, 3}; }
   std::vector<std::string> BlockRoles() const override { return {"s", "c", "u"}; }
   void Evaluate(const double* const* blocks, double* residuals,
                 double* const* jacobians) const override;
 
  private:
-  Pose pose_;
+  std::vector<Pose> poses_;
 };
 
 }  // namespace pkmcal

@@ -6,22 +6,27 @@
 //   J_r_n = (R s + p)^T,  J_r_d = -1,  J_r_s = n^T R.
 
 #include "pkmcal/framework/constraint.h"
+#include <vector>
+
 #include "pkmcal/framework/pose.h"
 
 namespace pkmcal {
 
+/// One residual per measured pose (a batch of measurements is one constraint, so a problem
+/// evaluates it in one call).
 class PointOnPlane final : public Constraint {
  public:
-  explicit PointOnPlane(const Pose& platform_pose) : pose_(platform_pose) {}
+  explicit PointOnPlane(const Pose& platform_pose) : poses_{platform_pose} {}
+  explicit PointOnPlane(std::vector<Pose> platform_poses) : poses_(std::move(platform_poses)) {}
   std::string Name() const override { return "point-on-plane"; }
-  int NumResiduals() const override { return 1; }
+  int NumResiduals() const override { return static_cast<int>(poses_.size()); }
   std::vector<int> BlockSizes() const override { return {3, 1, 3}; }
   std::vector<std::string> BlockRoles() const override { return {"n", "d", "s"}; }
   void Evaluate(const double* const* blocks, double* residuals,
                 double* const* jacobians) const override;
 
  private:
-  Pose pose_;
+  std::vector<Pose> poses_;
 };
 
 }  // namespace pkmcal

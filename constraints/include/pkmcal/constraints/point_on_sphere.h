@@ -14,6 +14,8 @@
 //   blocks s (3), A (3), L (1);  J_r_s = e^T R / |e|,  J_r_A = -e^T / |e|,  J_r_L = -1.
 
 #include "pkmcal/framework/constraint.h"
+#include <vector>
+
 #include "pkmcal/framework/pose.h"
 
 namespace pkmcal {
@@ -21,33 +23,37 @@ namespace pkmcal {
 class PointOnSlidingSphere final : public Constraint {
  public:
   PointOnSlidingSphere(const Pose& platform_pose, double input)
-      : pose_(platform_pose), input_(input) {}
+      : poses_{platform_pose}, inputs_{input} {}
+  /// One residual per measurement: pose k with input k.
+  PointOnSlidingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs);
   std::string Name() const override { return "point-on-sliding-sphere"; }
-  int NumResiduals() const override { return 1; }
+  int NumResiduals() const override { return static_cast<int>(poses_.size()); }
   std::vector<int> BlockSizes() const override { return {3, 3, 3, 1}; }
   std::vector<std::string> BlockRoles() const override { return {"s", "Q", "qhat", "l"}; }
   void Evaluate(const double* const* blocks, double* residuals,
                 double* const* jacobians) const override;
 
  private:
-  Pose pose_;
-  double input_;
+  std::vector<Pose> poses_;
+  std::vector<double> inputs_;
 };
 
 class PointOnGrowingSphere final : public Constraint {
  public:
   PointOnGrowingSphere(const Pose& platform_pose, double input)
-      : pose_(platform_pose), input_(input) {}
+      : poses_{platform_pose}, inputs_{input} {}
+  /// One residual per measurement: pose k with input k.
+  PointOnGrowingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs);
   std::string Name() const override { return "point-on-growing-sphere"; }
-  int NumResiduals() const override { return 1; }
+  int NumResiduals() const override { return static_cast<int>(poses_.size()); }
   std::vector<int> BlockSizes() const override { return {3, 3, 1}; }
   std::vector<std::string> BlockRoles() const override { return {"s", "A", "L"}; }
   void Evaluate(const double* const* blocks, double* residuals,
                 double* const* jacobians) const override;
 
  private:
-  Pose pose_;
-  double input_;
+  std::vector<Pose> poses_;
+  std::vector<double> inputs_;
 };
 
 }  // namespace pkmcal

@@ -25,8 +25,11 @@ struct IdentificationAnalysis {
   int num_residuals = 0;
 };
 
-/// Columns scaled to unit norm, rank deficient when the scaled condition exceeds this.
-inline constexpr double kRankDeficientScaledCondition = 1e10;
+/// With J's columns scaled to unit norm, a problem is rank deficient when the condition
+/// exceeds this. The analysis works on the normal matrix J^T J (n x n, cheap for the small
+/// problems of limb-wise calibration), whose round-off floor puts an exactly singular problem
+/// near 1e8; well-posed calibration problems sit near 1e2-1e5.
+inline constexpr double kRankDeficientScaledCondition = 1e7;
 
 /// Analyses the problem at its current point.
 IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem);

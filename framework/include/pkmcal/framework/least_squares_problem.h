@@ -24,6 +24,9 @@ class LeastSquaresProblem {
   /// its size differs from what the constraint reads.
   void AddTerm(std::shared_ptr<const Constraint> constraint,
                const std::vector<std::string>& block_names);
+  /// The same with blocks of the store already looked up (ParameterStore::Get).
+  void AddTermOnBlocks(std::shared_ptr<const Constraint> constraint,
+                       const std::vector<ParameterBlock*>& blocks);
   /// Frees a block (all are fixed until freed); throws Error if it is not in the store.
   void SetFree(const std::string& block_name);
 
@@ -57,16 +60,25 @@ class LeastSquaresProblem {
     std::vector<int> free_index;       // index into free_blocks_, -1 for a fixed block
   };
   void Reindex();
+  void IndexTerm(Term& term) const;
+  // Buffers reused across evaluations (not thread-safe: one problem, one thread).
+  struct Workspace {
+    std::vector<std::vector<double>> scratch;
+    std::vector<const double*> values;
+    std::vector<double*> jacobians;
+  };
+  mutable Workspace workspace_;
 
   ParameterStore* store_;
-  std::vector<Term> terms_;
+  mutable std::vector<Term> terms_;  // their indices into the free blocks are refreshed lazily
+  mutable bool terms_dirty_ = false;
   std::vector<std::string> free_names_;
   std::vector<ParameterBlock*> free_blocks_;
   std::vector<int> free_offsets_;
   int num_residuals_ = 0;
   int tangent_size_ = 0;
-  int max_blocks_per_term_ = 0;
-  int max_jacobian_size_ = 0;
+  mutable int max_blocks_per_term_ = 0;
+  mutable int max_jacobian_size_ = 0;
 };
 
 }  // namespace pkmcal
