@@ -3,7 +3,7 @@
 #
 #   bash tests/cli/cli_test.sh PATH_TO_PKMCAL DATA_DIR
 #
-# DATA_DIR holds nominal.json, truth-model.json, validate.csv (pose form) and
+# DATA_DIR holds nominal.json, truth-model.json, identify.csv, validate.csv (pose form) and
 # validate_points.csv (points form) of a 3-PRS. Every input the checks need is made from those
 # in a temporary folder, removed on exit. Prints "PASS name" or "FAIL name: details" per check
 # and ends with "N passed, M failed"; exits 0 iff every check passed.
@@ -20,7 +20,7 @@ if [ ! -x "$PKMCAL" ]; then
   echo "$0: $PKMCAL is not an executable" >&2
   exit 2
 fi
-for f in nominal.json truth-model.json validate.csv validate_points.csv; do
+for f in nominal.json truth-model.json identify.csv validate.csv validate_points.csv; do
   if [ ! -r "$DATA/$f" ]; then
     echo "$0: $DATA/$f is missing" >&2
     exit 2
@@ -636,6 +636,108 @@ assert j['position_error_m']['mean'] < saved['val_pose']['position_error_m']['me
     'the truth model is no better than the nominal one'" \
   -- "$PKMCAL" validate --model "$TRUTH" --data "$DATA/validate.csv" --json
 expect_ok "validate: readable output" -- "$PKMCAL" validate --model "$NOMINAL" --data "$DATA/validate.csv"
+
+# ---------------------------------------------------------------------------------------------
+echo "# 5. calibrate, simulate, init"
+
+CAL=$WORK/cal.json
+REPORT=$WORK/report.json
+REPORT_KEYS="
+assert j['mechanism'] == '3-PRS' and j['optimizer'] == 'gauss-newton', j
+names = [s['name'] for s in j['stages']]
+for s in j['stages']:
+    assert [l['limb'] for l in s['limbs']] == [1, 2, 3], s['name']
+    for l in s['limbs']:
+        for key in ('iterations', 'termination', 'rms_history_m', 'rms_m', 'std_dev', 'singular_values', 'condition'):
+            assert key in l, f'{s[\"name\"]} limb {l[\"limb\"]}: no {key}'
+        assert l['termination'] == 'converged', l['termination']
+        assert 1 <= l['iterations'] <= 5, l['iterations']
+        assert len(l['rms_history_m']) == l['iterations'] + 1, 'rms_history_m has iterations + 1 entries'
+        assert l['rms_history_m'][-1] == l['rms_m'] and l['rms_history_m'][0] > l['rms_m']
+        assert all(v > 0 for v in l['singular_values']) and l['condition'] >= 1
+        assert all(all(x > 0 for x in v) for v in l['std_dev'].values()), l['std_dev']
+"
+expect_ok "calibrate: two-step on identify.csv" -- \
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$CAL" --report "$REPORT"
+expect_json "calibrate --report: the contract's keys, stages limb-planes and planar-linkages" "$REPORT_KEYS
+assert names == ['limb-planes', 'planar-linkages'], names" -- cat "$REPORT"
+expect_json "calibrate: the identified model validates near the noise floor" "
+assert j['fk_failures'] == 0
+assert j['position_error_m']['mean'] < 1e-4, j['position_error_m']" \
+  -- "$PKMCAL" validate --model "$CAL" --data "$DATA/validate.csv" --json && save_json calibrated
+expect_json "calibrate: the identified model has 3 limbs in the contract's schema" "
+limbs = j['identified']['limbs']
+assert len(limbs) == 3
+for l in limbs:
+    assert sorted(l) == ['Q', 'd', 'l', 'n', 'qhat', 's'], sorted(l)
+    near(sum(x * x for x in l['n']), 1.0, 1e-12, 'n.n')
+assert j['nominal'] == json.load(open('$NOMINAL'))['nominal'], 'nominal changed'" -- cat "$CAL"
+expect_json "calibrate --refine: three stages, the last limb-refinement" "$REPORT_KEYS
+assert names == ['limb-planes', 'planar-linkages', 'limb-refinement'], names" \
+  -- bash -c '"$0" calibrate --model "$1" --data "$2" --out "$3" --refine --report "$4" >/dev/null && cat "$4"' \
+  "$PKMCAL" "$NOMINAL" "$DATA/identify.csv" "$WORK/ref.json" "$WORK/ref-report.json"
+for optimizer in levenberg-marquardt nlopt:LD_SLSQP; do
+  expect_ok "calibrate --optimizer $optimizer" -- \
+    "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$WORK/o.json" --optimizer "$optimizer"
+done
+rm -f "$WORK/none.json" "$WORK/none-report.json"
+expect_fail 2 "calibrate: unknown optimizer, the valid names listed" "no-such" "gauss-newton" "levenberg-marquardt" -- \
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$WORK/none.json" --optimizer no-such
+[ -e "$WORK/none.json" ] && fail "calibrate: unknown optimizer writes nothing" "$WORK/none.json exists" || pass "calibrate: unknown optimizer writes nothing"
+
+head -n 7 "$DATA/identify.csv" >"$WORK/few.csv"
+expect_fail 1 "calibrate: fewer rows than parameters: stage, limb and parameters named" \
+  "stage 'limb-planes', limb 1" "limb1\\.n" "residuals for 6 parameters" -- \
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$WORK/few.csv" --out "$WORK/none.json" --report "$WORK/none-report.json"
+[ -e "$WORK/none.json" ] || [ -e "$WORK/none-report.json" ] && fail "calibrate: degenerate data write nothing" "an output exists" || pass "calibrate: degenerate data write nothing"
+{ grep '^#' "$DATA/identify.csv"; grep -v '^#' "$DATA/identify.csv" | head -n 1
+  grep -v '^#' "$DATA/identify.csv" | sed -n 2p | while read -r line; do for k in 1 2 3 4 5 6 7 8 9 10; do echo "$line"; done; done; } >"$WORK/repeated.csv"
+expect_fail 1 "calibrate: one configuration repeated is refused" "limb-planes" "do not determine" -- \
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$WORK/repeated.csv" --out "$WORK/none.json"
+q2=$(grep -v '^#' "$DATA/identify.csv" | sed -n 2p | cut -d, -f3)
+{ grep -v '^#' "$DATA/identify.csv" | head -n 1; grep -v '^#' "$DATA/identify.csv" | awk -F, -v q="$q2" 'NR > 1 && $3 == q'; } >"$WORK/constant.csv"
+expect_fail 1 "calibrate: an input that never changes: stage planar-linkages, limb 2, phi" \
+  "stage 'planar-linkages', limb 2" "limb2\\.phi" -- \
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$WORK/constant.csv" --out "$WORK/none.json"
+cp "$DATA/identify.csv" "$WORK/id-copy.csv"
+expect_fail 1 "calibrate: an output over an input is refused" "input" -- \
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$WORK/id-copy.csv" --out "$WORK/id-copy.csv"
+cmp -s "$DATA/identify.csv" "$WORK/id-copy.csv" && pass "calibrate: the input is left as it was" || fail "calibrate: the input is left as it was" "changed"
+
+# simulate
+run "$PKMCAL" simulate --model "$NOMINAL" --grid 3 --noise 5e-6 --seed 4 --out "$WORK/s1.csv" \
+  --split-out "$WORK/s1v.csv" --perturb 1e-3 --truth-out "$WORK/s1t.json"
+rows_id=$(grep -vc '^#' "$WORK/s1.csv"); rows_val=$(grep -vc '^#' "$WORK/s1v.csv")
+[ "$STATUS" = 0 ] && [ "$rows_id" = 15 ] && [ "$rows_val" = 14 ] \
+  && pass "simulate --grid 3 --split-out: 14 even and 13 odd cells (plus headers)" \
+  || fail "simulate --grid 3 --split-out" "exit $STATUS, $rows_id and $rows_val lines; $(stderr_text)"
+run "$PKMCAL" simulate --model "$NOMINAL" --grid 3 --noise 5e-6 --seed 4 --out "$WORK/s2.csv" \
+  --split-out "$WORK/s2v.csv" --perturb 1e-3 --truth-out "$WORK/s2t.json"
+cmp -s "$WORK/s1.csv" "$WORK/s2.csv" && cmp -s "$WORK/s1t.json" "$WORK/s2t.json" \
+  && pass "simulate: the same seed gives the same files, bit for bit" || fail "simulate: determinism" "outputs differ"
+run "$PKMCAL" simulate --model "$NOMINAL" --grid 3 --noise 5e-6 --seed 5 --out "$WORK/s3.csv" --perturb 1e-3
+cmp -s "$WORK/s1.csv" "$WORK/s3.csv" && fail "simulate: another seed gives other data" "identical" || pass "simulate: another seed gives other data"
+run "$PKMCAL" simulate --model "$NOMINAL" --grid 4 --noise 0 --seed 6 --perturb 1e-3 --form points \
+  --out "$WORK/p.csv" --truth-out "$WORK/pt.json"
+expect_json "simulate --noise 0 --form points: the true model reproduces the data (<= 1e-9)" "
+assert j['poses'] == 64 and j['fk_failures'] == 0, j
+assert j['position_error_m']['max'] <= 1e-9 and j['orientation_error_rad']['max'] <= 1e-9, j" \
+  -- "$PKMCAL" validate --model "$WORK/pt.json" --data "$WORK/p.csv" --json
+head -n 3 "$WORK/p.csv" | grep -q 'm1x,m1y,m1z' && pass "simulate --form points: reflector columns" || fail "simulate --form points" "no m1x column"
+run "$PKMCAL" simulate --model "$NOMINAL" --grid 3 --range 0.4 --out "$WORK/far.csv"
+[ "$STATUS" = 0 ] && grep -q "skipped [0-9]* unreachable" "$ERR" && grep -q "^# skipped [0-9]* unreachable" "$WORK/far.csv" \
+  && pass "simulate: unreachable configurations skipped and counted (stderr and comment)" \
+  || fail "simulate: unreachable configurations" "exit $STATUS; $(stderr_text)"
+expect_fail 2 "simulate --form bad: usage error" "form" -- \
+  "$PKMCAL" simulate --model "$NOMINAL" --form bad --out "$WORK/none.csv"
+
+# init
+expect_json "init 3-PRS: the contract's default nominal values" "
+assert j['mechanism'] == '3-PRS'
+assert j['nominal'] == {'base_radius': 0.314, 'platform_radius': 0.2, 'link_length': 0.514, 'home_height': 0.3}, j['nominal']" \
+  -- bash -c '"$0" init 3-PRS --out "$1" && cat "$1"' "$PKMCAL" "$WORK/init.json"
+expect_fail 2 "init: unknown mechanism lists the registered ones" "3-PRS" -- \
+  "$PKMCAL" init 9-XYZ --out "$WORK/none.json"
 
 # ---------------------------------------------------------------------------------------------
 echo "$passed passed, $failed failed"
