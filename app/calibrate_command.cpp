@@ -10,6 +10,7 @@
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/optimizer_registry.h"
+#include "pkmcal/framework/thread_pool.h"
 
 namespace pkmcal::app {
 namespace {
@@ -65,8 +66,15 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
       ReadMeasurementCsv(options.data, model.mechanism->num_actuators()));
   CalibrationOptions calibration_options;
   calibration_options.refine = options.refine;
+  if (options.threads < 1) throw UsageError("--threads: must be at least 1");
+  PlanRunOptions run_options;
+  std::unique_ptr<ThreadPool> pool;
+  if (options.threads > 1) {
+    pool = std::make_unique<ThreadPool>(options.threads - 1);  // the caller works too
+    run_options.pool = pool.get();
+  }
   const Calibration calibration =
-      Calibrate(*model.mechanism, data, *optimizer, calibration_options);
+      Calibrate(*model.mechanism, data, *optimizer, calibration_options, run_options);
 
   for (const StageReport& stage : calibration.result.stages) {
     for (const SubProblemReport& part : stage.parts) {

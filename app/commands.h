@@ -56,6 +56,7 @@ namespace pkmcal::app {
 struct CalibrateOptions {
   std::string model, data, out, report, optimizer = "gauss-newton";
   bool refine = false;
+  int threads = 1;
 };
 int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& optimizers,
                  const CalibrateOptions& options);

@@ -111,6 +111,10 @@ int main(int argc, char** argv) {
   cal_cmd->add_flag("--refine", calibrate.refine,
                     "Add the joint refinement stage (all parameters of each limb at once)");
   cal_cmd->add_option("--report", calibrate.report, "Write the calibration report (JSON)");
+  cal_cmd->add_option("--threads", calibrate.threads,
+                      "Threads for the independent sub-problems of large stages (the result "
+                      "is the same)")
+      ->capture_default_str();
   cal_cmd->callback([&] {
     run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); };
   });

@@ -5,4 +5,4 @@ add_library(pkmcal::constraints ALIAS pkmcal_constraints)
 target_include_directories(pkmcal_constraints PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(pkmcal_constraints PUBLIC pkmcal::framework PRIVATE pkmcal_warnings)
+target_link_libraries(pkmcal_constraints PUBLIC pkmcal::framework PRIVATE fmt::fmt pkmcal_warnings)

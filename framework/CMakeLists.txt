@@ -22,11 +22,12 @@ add_library(pkmcal_framework
   src/identification_analysis.cpp
   src/calibration_plan.cpp
   src/calibration.cpp
+  src/thread_pool.cpp
 )
 add_library(pkmcal::framework ALIAS pkmcal_framework)
 target_include_directories(pkmcal_framework PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(pkmcal_framework
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt nlohmann_json::nlohmann_json Boost::graph pkmcal_warnings)

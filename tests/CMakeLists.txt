@@ -12,6 +12,11 @@ add_executable(pkmcal_tests
   framework/reflector_frame_test.cpp
   framework/measurement_csv_test.cpp
   framework/model_file_test.cpp
+  framework/thread_pool_test.cpp
+  framework/manifold_test.cpp
+  framework/calibration_plan_test.cpp
+  framework/optimizer_conformance_test.cpp
+  constraints/constraint_conformance_test.cpp
   mechanisms/prs3_kinematics_test.cpp
   mechanisms/prs3_validation_test.cpp
   mechanisms/prs3_benchmark_test.cpp

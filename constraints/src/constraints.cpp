@@ -3,7 +3,9 @@
 // Jacobians row-major with one row per residual.
 #include <Eigen/Core>
 #include <cmath>
-#include <stdexcept>
+#include <fmt/format.h>
+
+#include "pkmcal/framework/error.h"
 
 #include "pkmcal/constraints/planar_point_on_circle.h"
 #include "pkmcal/constraints/point_on_line.h"
@@ -23,8 +25,12 @@ void PutMatrix(double* out, const Eigen::Matrix3d& matrix) {
   Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> target(out);
   target = matrix;
 }
-void CheckSizes(size_t measurements, size_t inputs) {
-  if (measurements != inputs) throw std::invalid_argument("one input per measurement is needed");
+void CheckSizes(const char* constraint, size_t measurements, size_t inputs) {
+  if (measurements != inputs) {
+    throw Error(fmt::format("{}: {} measurements but {} inputs; one input per measurement is "
+                            "needed",
+                            constraint, measurements, inputs));
+  }
 }
 
 }  // namespace
@@ -32,19 +38,19 @@ void CheckSizes(size_t measurements, size_t inputs) {
 PointOnSlidingSphere::PointOnSlidingSphere(std::vector<Pose> platform_poses,
                                            std::vector<double> inputs)
     : poses_(std::move(platform_poses)), inputs_(std::move(inputs)) {
-  CheckSizes(poses_.size(), inputs_.size());
+  CheckSizes(Name().c_str(), poses_.size(), inputs_.size());
 }
 
 PointOnGrowingSphere::PointOnGrowingSphere(std::vector<Pose> platform_poses,
                                            std::vector<double> inputs)
     : poses_(std::move(platform_poses)), inputs_(std::move(inputs)) {
-  CheckSizes(poses_.size(), inputs_.size());
+  CheckSizes(Name().c_str(), poses_.size(), inputs_.size());
 }
 
 PlanarPointOnSlidingCircle::PlanarPointOnSlidingCircle(std::vector<Eigen::Vector2d> points,
                                                        std::vector<double> inputs)
     : points_(std::move(points)), inputs_(std::move(inputs)) {
-  CheckSizes(points_.size(), inputs_.size());
+  CheckSizes(Name().c_str(), points_.size(), inputs_.size());
 }
 
 void PointOnPlane::Evaluate(const double* const* blocks, double* residuals,

@@ -8,6 +8,8 @@
 #include <map>
 #include <set>
 
+#include "pkmcal/framework/thread_pool.h"
+
 namespace pkmcal {
 namespace {
 
@@ -163,14 +165,23 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
             stage.name, part.label, fmt::join(start.null_space, ", "), count));
       }
     }
-    for (SubProblem& part : parts) {
-      SubProblemReport part_report;
+    report.parts.resize(parts.size());
+    const auto solve = [&](int k) {
+      SubProblem& part = parts[k];
+      SubProblemReport& part_report = report.parts[k];
       part_report.label = part.label;
       part_report.limb = part.limb;
       part_report.summary = optimizer.Solve(*part.problem, options.solver);
       part_report.analysis = AnalyzeIdentification(*part.problem);
       part_report.std_dev_by_block = GroupByBlock(*part.problem, part_report.analysis.std_dev);
-      report.parts.push_back(std::move(part_report));
+    };
+    int residuals = 0;
+    for (const SubProblem& part : parts) residuals += part.problem->NumResiduals();
+    if (options.pool && parts.size() > 1 && optimizer.ThreadSafe() &&
+        residuals >= options.parallel_min_residuals) {
+      options.pool->ParallelFor(static_cast<int>(parts.size()), solve);
+    } else {
+      for (size_t k = 0; k < parts.size(); ++k) solve(static_cast<int>(k));
     }
     for (SubProblem& part : parts) part.write_back(*part.blocks, *result.parameters);
     result.stages.push_back(std::move(report));

@@ -19,7 +19,7 @@ IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem)
   if (n == 0) return analysis;
 
   // Singular values of J are the square roots of the normal matrix's eigenvalues.
-  const Eigen::MatrixXd normal = J.transpose() * J;
+  const Eigen::MatrixXd normal = J.transpose().lazyProduct(J);
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(normal, Eigen::EigenvaluesOnly);
   analysis.singular_values = raw.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
   const double smax = analysis.singular_values[0];

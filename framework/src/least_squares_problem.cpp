@@ -131,7 +131,7 @@ void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* 
         using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
         const Eigen::MatrixXd& P = plus_jacobians[term.free_index[k]];
         const Eigen::Map<const RowMajor> ambient(scratch[k].data(), m, P.rows());
-        J->block(row, term.tangent_offsets[k], m, P.cols()).noalias() += ambient * P;
+        J->block(row, term.tangent_offsets[k], m, P.cols()).noalias() += ambient.lazyProduct(P);
       }
     }
     row += m;

@@ -90,8 +90,16 @@ struct CalibrationResult {
   std::vector<StageReport> stages;
 };
 
+class ThreadPool;
+
 struct PlanRunOptions {
   SolverOptions solver;
+  /// Solves the independent sub-problems of a stage concurrently on this pool when the
+  /// optimizer is thread-safe and the stage is large enough to gain from it (at least
+  /// `parallel_min_residuals` residuals in all): a 108-pose 3-PRS stage takes tens of
+  /// microseconds, less than waking threads costs. Results are identical to a serial run.
+  ThreadPool* pool = nullptr;
+  int parallel_min_residuals = 20000;
 };
 
 /// Runs the plan's stages in order with `optimizer`. Throws DegenerateDataError before

@@ -47,6 +47,8 @@ class Optimizer {
   /// Moves the problem's free blocks to the minimiser it finds. Never throws on numerical
   /// failure: the summary says what happened.
   virtual SolverSummary Solve(LeastSquaresProblem& problem, const SolverOptions& options) const = 0;
+  /// Whether Solve may run on several problems at once from different threads.
+  virtual bool ThreadSafe() const { return true; }
 };
 
 /// The seed's Gauss-Newton, Eqs. (11) and (15), on the parameters' manifolds: full steps
