@@ -21,6 +21,7 @@ add_executable(pkmcal_tests
   mechanisms/prs3_validation_test.cpp
   mechanisms/prs3_benchmark_test.cpp
   mechanisms/prs3_calibration_test.cpp
+  mechanisms/mechanism_conformance_test.cpp
   plugins/nlopt_optimizer_test.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

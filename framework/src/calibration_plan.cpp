@@ -114,11 +114,6 @@ std::vector<int> CalibrationPlan::Order() const {
   return order;
 }
 
-std::unique_ptr<ParameterStore> CopyStore(const ParameterStore& store) {
-  auto copy = std::make_unique<ParameterStore>();
-  for (const std::string& name : store.Names()) copy->Add(store.Get(name));
-  return copy;
-}
 
 namespace {
 

@@ -127,11 +127,21 @@ void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* 
     if (J) {
       for (size_t k = 0; k < term.blocks.size(); ++k) {
         if (term.free_index[k] < 0) continue;
-        // J(rows, tangent) += ambient (m x a, row-major) * P (a x t): the chain rule.
-        using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+        // J(rows, tangent) += ambient (m x a, row-major) * P (a x t): the chain rule, by
+        // hand (the blocks are tiny; a general matrix product costs more than the sums).
         const Eigen::MatrixXd& P = plus_jacobians[term.free_index[k]];
-        const Eigen::Map<const RowMajor> ambient(scratch[k].data(), m, P.rows());
-        J->block(row, term.tangent_offsets[k], m, P.cols()).noalias() += ambient.lazyProduct(P);
+        const double* ambient = scratch[k].data();
+        const int a = static_cast<int>(P.rows()), t = static_cast<int>(P.cols());
+        for (int c = 0; c < t; ++c) {
+          double* column = J->col(term.tangent_offsets[k] + c).data() + row;
+          const double* p = P.col(c).data();
+          for (int i = 0; i < m; ++i) {
+            const double* a_row = ambient + i * a;
+            double sum = 0.0;
+            for (int j = 0; j < a; ++j) sum += a_row[j] * p[j];
+            column[i] += sum;
+          }
+        }
       }
     }
     row += m;

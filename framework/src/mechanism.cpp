@@ -41,4 +41,12 @@ std::unique_ptr<Mechanism> Mechanism::WithParameters(const ParameterStore&) cons
   throw Error(fmt::format("the {} declares no calibration plan", name()));
 }
 
+std::unique_ptr<ParameterStore> Mechanism::Parameters() const {
+  throw Error(fmt::format("the {} does not expose its parameters", name()));
+}
+
+Eigen::MatrixXd Mechanism::ClosureParameterJacobian(const Eigen::VectorXd&, const Pose&) const {
+  throw Error(fmt::format("the {} does not provide its closure's parameter Jacobian", name()));
+}
+
 }  // namespace pkmcal

@@ -55,4 +55,10 @@ void ParameterStore::Put(const ParameterBlock& block) {
   }
 }
 
+std::unique_ptr<ParameterStore> CopyStore(const ParameterStore& store) {
+  auto copy = std::make_unique<ParameterStore>();
+  for (const std::string& name : store.Names()) copy->Add(store.Get(name));
+  return copy;
+}
+
 }  // namespace pkmcal

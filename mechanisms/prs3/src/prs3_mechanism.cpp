@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include "pkmcal/framework/manifold.h"
+#include "pkmcal/framework/parameter_block.h"
+
 #include "pkmcal/framework/rotation.h"
 #include "pkmcal/mechanisms/prs3/prs3_calibration.h"
 #include "pkmcal/mechanisms/prs3/prs3_inverse_kinematics.h"
@@ -114,6 +117,45 @@ std::unique_ptr<CalibrationPlan> Prs3Mechanism::MakeCalibrationPlan(
 
 std::unique_ptr<Mechanism> Prs3Mechanism::WithParameters(const ParameterStore& parameters) const {
   return std::make_unique<Prs3Mechanism>(GeometryFromParameters(parameters));
+}
+
+std::unique_ptr<ParameterStore> Prs3Mechanism::Parameters() const {
+  auto store = std::make_unique<ParameterStore>();
+  for (int i = 0; i < 3; ++i) {
+    const Prs3Limb& limb = geometry_.limbs[i];
+    const std::string prefix = "limb" + std::to_string(i + 1) + ".";
+    store->AddUnitVector(prefix + "n", limb.n);
+    store->AddScalar(prefix + "d", limb.d);
+    store->AddEuclidean(prefix + "s", limb.s);
+    store->Add({prefix + "Q", limb.Q, std::make_shared<PointInPlaneManifold>(limb.n), {}, {}});
+    store->Add(
+        {prefix + "qhat", limb.qhat, std::make_shared<DirectionInPlaneManifold>(limb.n), {}, {}});
+    store->AddScalar(prefix + "l", limb.l);
+  }
+  return store;
+}
+
+Eigen::MatrixXd Prs3Mechanism::ClosureParameterJacobian(const Eigen::VectorXd& inputs,
+                                                        const Pose& pose) const {
+  // Columns per limb: n (3), d (1), s (3), Q (3), qhat (3), l (1) = 14, limbs in order.
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, 42);
+  for (int i = 0; i < 3; ++i) {
+    const Prs3Limb& limb = geometry_.limbs[i];
+    const int c = 14 * i;
+    const Eigen::Vector3d joint = pose.Apply(limb.s);
+    // Plane residual n.(R s + p) - d.
+    J.block<1, 3>(i, c) = joint.transpose();
+    J(i, c + 3) = -1.0;
+    J.block<1, 3>(i, c + 4) = limb.n.transpose() * pose.rotation;
+    // Link residual |R s + p - Q - q qhat| - l.
+    const Eigen::Vector3d link = joint - limb.Q - inputs[i] * limb.qhat;
+    const Eigen::RowVector3d direction = link.transpose() / link.norm();
+    J.block<1, 3>(3 + i, c + 4) = direction * pose.rotation;
+    J.block<1, 3>(3 + i, c + 7) = -direction;
+    J.block<1, 3>(3 + i, c + 10) = -inputs[i] * direction;
+    J(3 + i, c + 13) = -1.0;
+  }
+  return J;
 }
 
 double Prs3Mechanism::PlatformRadius() const {

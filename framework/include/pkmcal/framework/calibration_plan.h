@@ -108,7 +108,4 @@ struct PlanRunOptions {
 CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimizer,
                           const PlanRunOptions& options = {});
 
-/// A deep copy of a store.
-std::unique_ptr<ParameterStore> CopyStore(const ParameterStore& store);
-
 }  // namespace pkmcal

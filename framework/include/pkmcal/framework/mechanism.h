@@ -95,6 +95,17 @@ class Mechanism {
   /// The machine whose geometry is the plan's identified parameters.
   virtual std::unique_ptr<Mechanism> WithParameters(const ParameterStore& parameters) const;
 
+  /// The machine's whole geometry as named parameter blocks, on manifolds fit for identifying
+  /// all of them at once (the `simultaneous` and `full-pose` methods): WithParameters of it
+  /// gives back this machine. The default says the mechanism has none.
+  virtual std::unique_ptr<ParameterStore> Parameters() const;
+  /// d(closure)/d(parameters) at inputs q and pose T: 6 rows, one column per ambient
+  /// coordinate of the blocks of Parameters(), in their order. With the pose Jacobian of
+  /// EvaluateClosure it gives forward kinematics' sensitivity to the geometry by implicit
+  /// differentiation: dT/dtheta = -J_c_pose^-1 J_c_theta.
+  virtual Eigen::MatrixXd ClosureParameterJacobian(const Eigen::VectorXd& inputs,
+                                                   const Pose& pose) const;
+
   /// Typical radii of the platform and base (m): where a simulator puts the reflectors.
   virtual double PlatformRadius() const = 0;
   virtual double BaseRadius() const = 0;

@@ -45,4 +45,7 @@ class ParameterStore {
   std::map<std::string, std::unique_ptr<ParameterBlock>> index_;
 };
 
+/// A deep copy of a store.
+std::unique_ptr<ParameterStore> CopyStore(const ParameterStore& store);
+
 }  // namespace pkmcal

@@ -39,6 +39,11 @@ class Prs3Mechanism final : public Mechanism {
   std::unique_ptr<CalibrationPlan> MakeCalibrationPlan(
       std::shared_ptr<const MeasurementSet> data, const CalibrationOptions& options) const override;
   std::unique_ptr<Mechanism> WithParameters(const ParameterStore& parameters) const override;
+  /// Per limb "limb<i>.n" (S2), ".d", ".s", ".Q" and ".qhat" (kept in the limb plane:
+  /// PointInPlane, DirectionInPlane), ".l": 30 tangent parameters.
+  std::unique_ptr<ParameterStore> Parameters() const override;
+  Eigen::MatrixXd ClosureParameterJacobian(const Eigen::VectorXd& inputs,
+                                           const Pose& pose) const override;
   /// Mean distance of the spherical joints from the tool frame's w axis.
   double PlatformRadius() const override;
   /// Mean distance of the sliders' revolute points from the base frame's z axis.
