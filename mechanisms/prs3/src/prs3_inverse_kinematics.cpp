@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "pkmcal/constraints/points_on_three_planes.h"
 #include "pkmcal/framework/rotation.h"
 
 namespace pkmcal::prs3 {
@@ -58,50 +59,11 @@ NominalInverseKinematicsResult NominalInverseKinematics(const Prs3Design& design
 
 std::optional<Pose> ParasiticMotion(const Prs3Geometry& geometry, double alpha, double beta,
                                     double z, std::string* why) {
-  // Eq. (18): per limb, a_i cos g + b_i sin g + n_i1 x + n_i2 y = e_i, with n'_i = R_ab^T n_i.
-  const Eigen::Matrix3d R_ab = RotationFromEulerUVW(alpha, beta, 0.0);
-  Eigen::Vector3d a, b, e;
-  Eigen::Matrix<double, 3, 2> N;
+  std::array<PlaneAndPoint, 3> planes;
   for (int i = 0; i < 3; ++i) {
-    const Prs3Limb& limb = geometry.limbs[i];
-    const Eigen::Vector3d n_prime = R_ab.transpose() * limb.n;
-    a[i] = n_prime.x() * limb.s.x() + n_prime.y() * limb.s.y();
-    b[i] = n_prime.y() * limb.s.x() - n_prime.x() * limb.s.y();
-    e[i] = limb.d - n_prime.z() * limb.s.z() - limb.n.z() * z;
-    N.row(i) << limb.n.x(), limb.n.y();
+    planes[i] = {geometry.limbs[i].n, geometry.limbs[i].d, geometry.limbs[i].s};
   }
-  // lambda is orthogonal to both columns of N: lambda^T (Eq. 18) eliminates x and y (Eq. 19).
-  Eigen::Vector3d lambda = N.col(0).cross(N.col(1));
-  if (lambda.norm() < 1e-9) {
-    if (why) *why = "the limb planes' horizontal normals are parallel: gamma is undetermined";
-    return std::nullopt;
-  }
-  lambda.normalize();
-  const double A = lambda.dot(a), B = lambda.dot(b), D = lambda.dot(e);
-  const double radius = std::hypot(A, B);
-  if (!(std::abs(D) <= radius)) {
-    if (why) {
-      *why = fmt::format("no platform rotation gamma satisfies the limb planes at alpha={}, "
-                         "beta={}, z={}",
-                         alpha, beta, z);
-    }
-    return std::nullopt;
-  }
-  // A cos g + B sin g = radius cos(g - phi) = D: two roots; take the one nearest the nominal
-  // gamma (seed-notes item 4: the printed arcsin form picks a root by the sign of lambda).
-  const double phi = std::atan2(B, A);
-  const double half_gap = std::acos(std::clamp(D / radius, -1.0, 1.0));
-  const double nominal = NominalGamma(alpha, beta);
-  const double g1 = WrapAngle(phi + half_gap), g2 = WrapAngle(phi - half_gap);
-  const double gamma =
-      std::abs(WrapAngle(g1 - nominal)) <= std::abs(WrapAngle(g2 - nominal)) ? g1 : g2;
-  // x, y from the three plane constraints, consistent after gamma: least squares via QR.
-  const Eigen::Vector3d rhs = e - a * std::cos(gamma) - b * std::sin(gamma);
-  const Eigen::Vector2d xy = N.colPivHouseholderQr().solve(rhs);
-  Pose pose;
-  pose.rotation = RotationFromEulerUVW(alpha, beta, gamma);
-  pose.position = {xy.x(), xy.y(), z};
-  return pose;
+  return PoseOnThreePlanes(planes, alpha, beta, z, NominalGamma(alpha, beta), why);
 }
 
 InverseKinematicsResult SliderInputs(const Prs3Geometry& geometry, const Pose& pose) {
