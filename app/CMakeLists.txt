@@ -7,6 +7,7 @@ add_executable(pkmcal
   kinematics_commands.cpp
   simulate_command.cpp
   calibrate_command.cpp
+  bench_command.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt

@@ -62,3 +62,16 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                  const CalibrateOptions& options);
 
 }  // namespace pkmcal::app
+
+namespace pkmcal::app {
+
+struct BenchOptions {
+  std::string model, data, validate;
+  std::vector<std::string> methods, optimizers;  // empty: the defaults
+  int repeat = 5;
+  bool json = false;
+};
+int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optimizers,
+             const BenchOptions& options);
+
+}  // namespace pkmcal::app

@@ -119,6 +119,22 @@ int main(int argc, char** argv) {
     run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); };
   });
 
+  app::BenchOptions bench;
+  CLI::App* bench_cmd = app.add_subcommand(
+      "bench", "Calibrate the same data with every method and optimizer, timed and validated");
+  bench_cmd->add_option("--model", bench.model, "Model file to start from (JSON)")->required();
+  bench_cmd->add_option("--data", bench.data, "Identification measurements (CSV)")->required();
+  bench_cmd->add_option("--validate", bench.validate, "Held-out measurements (CSV)")->required();
+  bench_cmd->add_option("--method", bench.methods,
+                        "two-step, two-step+refine, simultaneous or full-pose (repeatable)");
+  bench_cmd->add_option("--optimizer", bench.optimizers, "Optimizer name (repeatable)");
+  bench_cmd->add_option("--repeat", bench.repeat, "Runs per case; the median time is reported")
+      ->capture_default_str();
+  bench_cmd->add_flag("--json", bench.json, "One JSON object per line per (method, optimizer)");
+  bench_cmd->callback([&] {
+    run = [&](const auto& r) { return app::RunBench(r, optimizers, bench); };
+  });
+
   app::InitOptions init;
   CLI::App* init_cmd = app.add_subcommand(
       "init", "Write the nominal model file of a registered mechanism with its defaults");

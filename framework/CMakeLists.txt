@@ -11,6 +11,7 @@ add_library(pkmcal_framework
   src/atomic_file.cpp
   src/mechanism.cpp
   src/mechanism_registry.cpp
+  src/topology.cpp
   src/forward_kinematics.cpp
   src/pose_error.cpp
   src/simulation.cpp
@@ -22,6 +23,7 @@ add_library(pkmcal_framework
   src/identification_analysis.cpp
   src/calibration_plan.cpp
   src/calibration.cpp
+  src/calibration_methods.cpp
   src/thread_pool.cpp
 )
 add_library(pkmcal::framework ALIAS pkmcal_framework)

@@ -24,8 +24,14 @@ std::string ForwardKinematicsResult::Describe() const {
 ForwardKinematicsResult SolveForwardKinematics(const Mechanism& mechanism,
                                                const Eigen::VectorXd& inputs,
                                                const ForwardKinematicsOptions& options) {
+  return SolveForwardKinematicsFrom(mechanism, inputs, mechanism.InitialGuess(inputs), options);
+}
+
+ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
+                                                   const Eigen::VectorXd& inputs, const Pose& start,
+                                                   const ForwardKinematicsOptions& options) {
   ForwardKinematicsResult result;
-  result.pose = mechanism.InitialGuess(inputs);
+  result.pose = start;
   Vector6d c;
   Matrix6d J;
   ClosureJacobians jacobians;

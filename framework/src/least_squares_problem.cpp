@@ -44,6 +44,7 @@ void LeastSquaresProblem::AddTermOnBlocks(std::shared_ptr<const Constraint> cons
                               sizes[k]));
     }
   }
+  cache_.valid = false;
   num_residuals_ += term.constraint->NumResiduals();
   if (!terms_dirty_) IndexTerm(term);
   terms_.push_back(std::move(term));
@@ -64,6 +65,7 @@ void LeastSquaresProblem::Reindex() {
     tangent_size_ += block->manifold->TangentSize();
   }
   terms_dirty_ = true;  // terms are re-indexed by the next evaluation
+  cache_.valid = false;
 }
 
 void LeastSquaresProblem::IndexTerm(Term& term) const {
@@ -95,6 +97,19 @@ std::vector<std::string> LeastSquaresProblem::TangentNames() const {
 }
 
 void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const {
+  if (cache_.valid && (!J || cache_.has_jacobian)) {
+    *residuals = cache_.residuals;
+    if (J) *J = cache_.jacobian;
+    return;
+  }
+  EvaluateUncached(residuals, J);
+  cache_.valid = true;
+  cache_.has_jacobian = J != nullptr;
+  cache_.residuals = *residuals;
+  if (J) cache_.jacobian = *J;
+}
+
+void LeastSquaresProblem::EvaluateUncached(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const {
   if (terms_dirty_) {
     for (Term& term : terms_) IndexTerm(term);
     terms_dirty_ = false;
@@ -155,6 +170,7 @@ double LeastSquaresProblem::Rms() const {
 }
 
 void LeastSquaresProblem::Plus(const Eigen::VectorXd& delta) {
+  cache_.valid = false;
   for (size_t f = 0; f < free_blocks_.size(); ++f) {
     ParameterBlock& block = *free_blocks_[f];
     const int n = block.manifold->TangentSize();
@@ -171,6 +187,7 @@ std::vector<Eigen::VectorXd> LeastSquaresProblem::SaveState() const {
 }
 
 void LeastSquaresProblem::RestoreState(const std::vector<Eigen::VectorXd>& state) {
+  cache_.valid = false;
   for (size_t f = 0; f < free_blocks_.size(); ++f) free_blocks_[f]->value = state[f];
 }
 

@@ -19,6 +19,13 @@ void MechanismRegistry::Register(MechanismType type) {
                                  "positive number of actuators",
                                  type.name));
   }
+  if (type.topology) {
+    try {
+      type.topology->Check();
+    } catch (const TopologyError& e) {
+      throw TopologyError(fmt::format("mechanism '{}': {}", type.name, e.what()));
+    }
+  }
   const std::string name = type.name;
   types_.emplace(name, std::move(type));
 }
@@ -38,6 +45,12 @@ std::vector<std::string> MechanismRegistry::Names() const {
   std::vector<std::string> names;
   for (const auto& [name, type] : types_) names.push_back(name);
   return names;
+}
+
+std::vector<const MechanismType*> MechanismRegistry::Types() const {
+  std::vector<const MechanismType*> types;
+  for (const auto& [name, type] : types_) types.push_back(&type);
+  return types;
 }
 
 std::unique_ptr<Mechanism> CreateMechanism(const MechanismRegistry& registry,

@@ -121,11 +121,16 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
 
   Eigen::MatrixXd JtJ = J.transpose().lazyProduct(J);
   Eigen::VectorXd g = J.transpose() * r;
-  double lambda = 1e-4 * std::max(JtJ.diagonal().maxCoeff(), 1e-300);
+  // Damping relative to the (Marquardt-scaled) normal matrix. Calibration problems are
+  // nearly linear near their start but ill-conditioned (scaled normal-matrix condition up to
+  // ~1e8): a large initial damping would throttle the weak directions for many iterations,
+  // so start almost at Gauss-Newton and let rejected steps raise it.
+  double lambda = 1e-9;
   double nu = 2.0;
   int rejections = 0;
   while (summary.iterations < options.max_iterations && rejections < 60) {
-    Eigen::VectorXd scaling = JtJ.diagonal().cwiseMax(1e-12 * JtJ.diagonal().maxCoeff());
+    const Eigen::VectorXd scaling =
+        JtJ.diagonal().cwiseMax(1e-12 * std::max(JtJ.diagonal().maxCoeff(), 1e-300));
     Eigen::MatrixXd A = JtJ;
     A.diagonal() += lambda * scaling;
     const Eigen::VectorXd step = -SolveNormal(A, g);
@@ -152,7 +157,7 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
       cost = 0.5 * r.squaredNorm();
       JtJ = J.transpose().lazyProduct(J);
       g = J.transpose() * r;
-      lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+      lambda = std::max(1e-15, lambda * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)));
       nu = 2.0;
       if (Converged(step, rms_before, summary.rms_history.back(), options)) {
         summary.termination = Termination::kConverged;
@@ -168,7 +173,7 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
         summary.message = "converged";
         return summary;
       }
-      lambda *= nu;
+      lambda = std::max(lambda * nu, 1e-6);  // a rejected step: damp for real
       nu *= 2.0;
     }
   }

@@ -42,6 +42,12 @@ ForwardKinematicsResult SolveForwardKinematics(const Mechanism& mechanism,
                                                const Eigen::VectorXd& inputs,
                                                const ForwardKinematicsOptions& options = {});
 
+/// The same from a given starting pose (a warm start near the solution, e.g. the pose of the
+/// same inputs on a slightly different machine).
+ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
+                                                   const Eigen::VectorXd& inputs, const Pose& start,
+                                                   const ForwardKinematicsOptions& options = {});
+
 /// d(pose delta)/d(q) at an assembled pose, 6 x N, by implicit differentiation of the
 /// closure: J_T dT + J_q dq = 0. Nothing if J_T is singular there.
 std::optional<Eigen::MatrixXd> ForwardKinematicsJacobian(const Mechanism& mechanism,

@@ -39,8 +39,13 @@ class LeastSquaresProblem {
   std::vector<std::string> TangentNames() const;
 
   /// Residuals at the current point and, if J is not null, their Jacobian with respect to
-  /// the tangent coordinates of the free blocks (NumResiduals x TangentSize).
+  /// the tangent coordinates of the free blocks (NumResiduals x TangentSize). The last
+  /// evaluation is remembered: asking again at the same point (no Plus or RestoreState since,
+  /// no block changed through the store) costs a copy.
   void Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const;
+  /// Forget the remembered evaluation (call after changing block values behind the problem's
+  /// back, through the store).
+  void Invalidate() const { cache_.valid = false; }
   double Rms() const;
 
   /// Moves every free block by its part of `delta` (TangentSize).
@@ -68,6 +73,13 @@ class LeastSquaresProblem {
     std::vector<double*> jacobians;
   };
   mutable Workspace workspace_;
+  struct Cache {
+    bool valid = false, has_jacobian = false;
+    Eigen::VectorXd residuals;
+    Eigen::MatrixXd jacobian;
+  };
+  mutable Cache cache_;
+  void EvaluateUncached(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const;
 
   ParameterStore* store_;
   mutable std::vector<Term> terms_;  // their indices into the free blocks are refreshed lazily

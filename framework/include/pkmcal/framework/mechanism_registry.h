@@ -12,6 +12,7 @@
 #include "pkmcal/framework/mechanism.h"
 #include "pkmcal/framework/model_node.h"
 #include "pkmcal/framework/model_writer.h"
+#include "pkmcal/framework/topology.h"
 
 namespace pkmcal {
 
@@ -29,16 +30,24 @@ struct MechanismType {
   std::function<void(ModelWriter& nominal)> write_default_nominal;
   /// The default half-range of every actuator input for simulation grids (m or rad).
   double default_input_range = 0.0;
+  /// Bodies, joints and limbs (topology.h); Register checks it. Required of plugins.
+  std::optional<Topology> topology;
+  /// For a plugin's type: keeps its shared library loaded while the type (or anything made
+  /// from it) exists. Empty for built-in types.
+  std::shared_ptr<const void> library;
 };
 
 class MechanismRegistry {
  public:
-  /// Adds a type; throws UsageError if the name is taken or the type is incomplete.
+  /// Adds a type; throws UsageError if the name is taken or the type is incomplete, and
+  /// TopologyError (naming the mechanism and the limb) if its topology fails Topology::Check.
   void Register(MechanismType type);
   /// The type of that name; throws UsageError listing the registered names if unknown.
   const MechanismType& Find(const std::string& name) const;
   bool Contains(const std::string& name) const;
   std::vector<std::string> Names() const;
+  /// Every registered type, in the order of Names().
+  std::vector<const MechanismType*> Types() const;
 
  private:
   std::map<std::string, MechanismType> types_;
