@@ -13,6 +13,7 @@ add_executable(pkmcal_tests
   framework/measurement_csv_test.cpp
   framework/model_file_test.cpp
   framework/thread_pool_test.cpp
+  framework/calibration_methods_test.cpp
   framework/manifold_test.cpp
   framework/calibration_plan_test.cpp
   framework/optimizer_conformance_test.cpp
