@@ -14,6 +14,33 @@ target_link_libraries(pkmcal_mechanism_prs3
   PUBLIC pkmcal::framework pkmcal::constraints
   PRIVATE fmt::fmt pkmcal_warnings)
 
+add_library(pkmcal_mechanism_rps3
+  rps3/src/rps3_geometry.cpp
+  rps3/src/rps3_inverse_kinematics.cpp
+  rps3/src/rps3_mechanism.cpp
+  rps3/src/rps3_calibration.cpp
+)
+add_library(pkmcal::mechanism_rps3 ALIAS pkmcal_mechanism_rps3)
+target_include_directories(pkmcal_mechanism_rps3 PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/rps3/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(pkmcal_mechanism_rps3
+  PUBLIC pkmcal::framework pkmcal::constraints
+  PRIVATE fmt::fmt pkmcal_warnings)
+
+add_library(pkmcal_mechanism_ups6
+  ups6/src/ups6_geometry.cpp
+  ups6/src/ups6_mechanism.cpp
+  ups6/src/ups6_calibration.cpp
+)
+add_library(pkmcal::mechanism_ups6 ALIAS pkmcal_mechanism_ups6)
+target_include_directories(pkmcal_mechanism_ups6 PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/ups6/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(pkmcal_mechanism_ups6
+  PUBLIC pkmcal::framework pkmcal::constraints
+  PRIVATE fmt::fmt pkmcal_warnings)
+
 # Registers every built-in mechanism with a registry (explicitly: no static initialisers).
 add_library(pkmcal_mechanisms src/builtin_mechanisms.cpp)
 add_library(pkmcal::mechanisms ALIAS pkmcal_mechanisms)
@@ -22,4 +49,4 @@ target_include_directories(pkmcal_mechanisms PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(pkmcal_mechanisms
   PUBLIC pkmcal::framework
-  PRIVATE pkmcal::mechanism_prs3 pkmcal_warnings)
+  PRIVATE pkmcal::mechanism_prs3 pkmcal::mechanism_rps3 pkmcal::mechanism_ups6 pkmcal_warnings)

@@ -53,6 +53,12 @@ PlanarPointOnSlidingCircle::PlanarPointOnSlidingCircle(std::vector<Eigen::Vector
   CheckSizes(Name().c_str(), points_.size(), inputs_.size());
 }
 
+PlanarPointOnGrowingCircle::PlanarPointOnGrowingCircle(std::vector<Eigen::Vector2d> points,
+                                                       std::vector<double> inputs)
+    : points_(std::move(points)), inputs_(std::move(inputs)) {
+  CheckSizes(Name().c_str(), points_.size(), inputs_.size());
+}
+
 void PointOnPlane::Evaluate(const double* const* blocks, double* residuals,
                             double* const* jacobians) const {
   const Vec3 n(blocks[0]), s(blocks[2]);
@@ -123,6 +129,23 @@ void PlanarPointOnSlidingCircle::Evaluate(const double* const* blocks, double* r
     }
     if (jacobians[1]) jacobians[1][k] = q * unit.dot(normal);
     if (jacobians[2]) jacobians[2][k] = -1.0;
+  }
+}
+
+void PlanarPointOnGrowingCircle::Evaluate(const double* const* blocks, double* residuals,
+                                          double* const* jacobians) const {
+  const Eigen::Map<const Eigen::Vector2d> r_A(blocks[0]);
+  const double L = blocks[1][0];
+  for (size_t k = 0; k < points_.size(); ++k) {
+    const Eigen::Vector2d e = points_[k] - r_A;
+    const double length = e.norm();
+    residuals[k] = length - (L + inputs_[k]);
+    if (!jacobians) continue;
+    if (jacobians[0]) {
+      jacobians[0][2 * k] = -e.x() / length;
+      jacobians[0][2 * k + 1] = -e.y() / length;
+    }
+    if (jacobians[1]) jacobians[1][k] = -1.0;
   }
 }
 

@@ -1,11 +1,15 @@
 #include "pkmcal/mechanisms/builtin_mechanisms.h"
 
 #include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
+#include "pkmcal/mechanisms/rps3/rps3_mechanism.h"
+#include "pkmcal/mechanisms/ups6/ups6_mechanism.h"
 
 namespace pkmcal {
 
 void RegisterBuiltinMechanisms(MechanismRegistry& registry) {
   registry.Register(prs3::Prs3MechanismType());
+  registry.Register(rps3::Rps3MechanismType());
+  registry.Register(ups6::Ups6MechanismType());
 }
 
 }  // namespace pkmcal

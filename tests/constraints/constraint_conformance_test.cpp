@@ -420,3 +420,76 @@ TEST_CASE("PointOnLine: the residual is the offset from the line, its norm the d
     CHECK(Evaluate(PointOnLine(on.pose), {on.s, c, u}, {}).residuals.norm() < 1e-14);
   }
 }
+
+TEST_CASE("PlanarPointOnGrowingCircle: analytic Jacobians match finite differences",
+          "[constraints]") {
+  RandomStream random(106);
+  auto random_point = [&] {
+    return Eigen::Vector2d(random.Uniform(-0.5, 0.5), random.Uniform(-0.5, 0.5));
+  };
+  for (int trial = 0; trial < 25; ++trial) {
+    INFO("trial " << trial);
+    const std::vector<Eigen::VectorXd> blocks = {Eigen::VectorXd(random_point()),
+                                                 Scalar(random.Uniform(0.2, 0.8))};
+    CheckConstraint(PlanarPointOnGrowingCircle(random_point(), random.Uniform(-0.1, 0.1)),
+                    blocks);
+    std::vector<Eigen::Vector2d> points;
+    std::vector<double> inputs;
+    for (int k = 0; k < 5; ++k) {
+      points.push_back(random_point());
+      inputs.push_back(random.Uniform(-0.1, 0.1));
+    }
+    const PlanarPointOnGrowingCircle batch(points, inputs);
+    REQUIRE(batch.NumResiduals() == 5);
+    CheckConstraint(batch, blocks);
+    const Eigen::VectorXd r = Evaluate(batch, blocks, {}).residuals;
+    for (int k = 0; k < 5; ++k) {
+      CHECK(r[k] ==
+            Evaluate(PlanarPointOnGrowingCircle(points[k], inputs[k]), blocks, {}).residuals[0]);
+    }
+  }
+  const std::vector<double> two_inputs = {0.0, 0.01};
+  CHECK_THROWS(PlanarPointOnGrowingCircle(std::vector<Eigen::Vector2d>(3), two_inputs));
+}
+
+TEST_CASE("PlanarPointOnGrowingCircle: zero residual at distance L + q from r_A",
+          "[constraints]") {
+  RandomStream random(205);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector2d r_A(random.Uniform(-0.5, 0.5), random.Uniform(-0.5, 0.5));
+    const double q = random.Uniform(-0.075, 0.075), L = random.Uniform(0.2, 0.8);
+    const double angle = random.Uniform(-M_PI, M_PI), t = random.Uniform(-0.05, 0.05);
+    const Eigen::Vector2d direction(std::cos(angle), std::sin(angle));
+    const std::vector<Eigen::VectorXd> blocks = {Eigen::VectorXd(r_A), Scalar(L)};
+    CHECK(std::abs(Evaluate(PlanarPointOnGrowingCircle(r_A + (L + q) * direction, q), blocks, {})
+                       .residuals[0]) < 1e-14);
+    CHECK(Evaluate(PlanarPointOnGrowingCircle(r_A + (L + q + t) * direction, q), blocks, {})
+              .residuals[0] == Approx(t).margin(1e-14));
+  }
+}
+
+TEST_CASE("PlanarPointOnGrowingCircle agrees with PointOnGrowingSphere in the z = 0 plane",
+          "[constraints]") {
+  RandomStream random(206);
+  for (int trial = 0; trial < 50; ++trial) {
+    INFO("trial " << trial);
+    Pose pose;
+    pose.rotation = Eigen::AngleAxisd(random.Uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ())
+                        .toRotationMatrix();
+    pose.position = Eigen::Vector3d(random.Uniform(-0.3, 0.3), random.Uniform(-0.3, 0.3), 0.0);
+    const Eigen::Vector3d s(random.Uniform(-0.2, 0.2), random.Uniform(-0.2, 0.2), 0.0);
+    const Eigen::Vector2d r_A(random.Uniform(-0.5, 0.5), random.Uniform(-0.5, 0.5));
+    const double q = random.Uniform(-0.1, 0.1), L = random.Uniform(0.1, 0.8);
+    const Eigen::Vector3d A(r_A.x(), r_A.y(), 0.0);
+
+    const PlanarPointOnGrowingCircle planar(pose.Apply(s).head<2>(), q);
+    const PointOnGrowingSphere spatial(pose, q);
+    const Evaluation a = Evaluate(planar, {r_A, Scalar(L)}, {true, true});
+    const Evaluation b = Evaluate(spatial, {s, A, Scalar(L)}, {true, true, true});
+    CHECK(a.residuals[0] == Approx(b.residuals[0]).margin(1e-14));
+    // r_A is the x, y part of A; L is L.
+    CHECK(a.jacobians[0](0, 0) == Approx(b.jacobians[1](0, 0)).margin(1e-12));
+    CHECK(a.jacobians[0](0, 1) == Approx(b.jacobians[1](0, 1)).margin(1e-12));
+    CHECK(a.jacobians[1](0, 0) == Approx(b.jacobians[2](0, 0)).margin(1e-15));
+  }
+}

@@ -181,6 +181,14 @@ MechanismType Prs3MechanismType() {
     return std::make_unique<Prs3Mechanism>(geometry);
   };
   type.write_default_nominal = [](ModelWriter& nominal) { WriteDesign(Prs3Design{}, nominal); };
+  // Base, 3 sliders, 3 links, platform; per limb P (1), R (1), S (3):
+  // M = 6 (8 - 1 - 9) + 3 (1 + 1 + 3) = 3.
+  type.topology.emplace(3);
+  for (int i = 1; i <= 3; ++i) {
+    type.topology->AddSerialLimb(
+        "limb " + std::to_string(i),
+        {JointType::kPrismatic, JointType::kRevolute, JointType::kSpherical});
+  }
   return type;
 }
 
