@@ -26,12 +26,15 @@ find_package(NLopt 2.7 REQUIRED CONFIG
   HINTS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx)
 
 # Warnings are errors on the project's own code; dependency headers are system headers.
+# (BUILD_INTERFACE: the static libraries link it privately, so it is exported with them, but
+# empty: these flags are for this build only.)
 add_library(pkmcal_warnings INTERFACE)
-target_compile_options(pkmcal_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+target_compile_options(pkmcal_warnings INTERFACE
+  "$<BUILD_INTERFACE:-Wall;-Wextra;-Wpedantic;-Werror>")
 if(PKMCAL_SANITIZE)
   target_compile_options(pkmcal_warnings INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  target_link_options(pkmcal_warnings INTERFACE -fsanitize=address,undefined)
+    "$<BUILD_INTERFACE:-fsanitize=address,undefined;-fno-omit-frame-pointer;-fno-sanitize-recover=all>")
+  target_link_options(pkmcal_warnings INTERFACE "$<BUILD_INTERFACE:-fsanitize=address,undefined>")
 endif()
 
 add_subdirectory(framework)
@@ -44,4 +47,48 @@ add_subdirectory(examples)
 if(PKMCAL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# --- Install: the pkmcal executable, and the framework as a CMake package ------------------
+# A separate project does find_package(pkmcal CONFIG REQUIRED) and links pkmcal:: targets
+# (examples/out_of_tree_plugin, docs/plugin-guide.md). Install from a non-sanitized build.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(PKMCAL_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/pkmcal)
+set(PKMCAL_EXPORTED_LIBRARIES
+  pkmcal_framework pkmcal_constraints pkmcal_mechanism_prs3 pkmcal_plugin_loader)
+# Static libraries that plugins (shared libraries) link: position-independent code.
+set_target_properties(${PKMCAL_EXPORTED_LIBRARIES} pkmcal_nlopt PROPERTIES
+  POSITION_INDEPENDENT_CODE ON)
+set_target_properties(pkmcal_framework PROPERTIES EXPORT_NAME framework)
+set_target_properties(pkmcal_constraints PROPERTIES EXPORT_NAME constraints)
+set_target_properties(pkmcal_mechanism_prs3 PROPERTIES EXPORT_NAME mechanism_prs3)
+set_target_properties(pkmcal_plugin_loader PROPERTIES EXPORT_NAME plugin_loader)
+set_target_properties(pkmcal_nlopt PROPERTIES EXPORT_NAME nlopt)
+set_target_properties(pkmcal_warnings PROPERTIES EXPORT_NAME build_flags)
+install(TARGETS pkmcal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ${PKMCAL_EXPORTED_LIBRARIES} pkmcal_warnings EXPORT pkmcalTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS pkmcal_nlopt EXPORT pkmcalNloptTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# Public headers under include/pkmcal/<area>/.
+foreach(headers framework/include constraints/include mechanisms/prs3/include
+                plugins/loader/include plugins/nlopt/include)
+  install(DIRECTORY ${headers}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+    FILES_MATCHING PATTERN "*.h")
+endforeach()
+install(EXPORT pkmcalTargets NAMESPACE pkmcal:: DESTINATION ${PKMCAL_INSTALL_CMAKEDIR})
+install(EXPORT pkmcalNloptTargets NAMESPACE pkmcal:: DESTINATION ${PKMCAL_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/pkmcalConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/pkmcalConfig.cmake INSTALL_DESTINATION ${PKMCAL_INSTALL_CMAKEDIR})
+# 0.x: a new minor version may break plugins (they also check the plugin ABI when loaded).
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pkmcalConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pkmcalConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/pkmcalConfigVersion.cmake
+  DESTINATION ${PKMCAL_INSTALL_CMAKEDIR})
+if(PKMCAL_SANITIZE)
+  install(CODE "message(WARNING \"pkmcal: installing a sanitized build: plugins built \
+against it need the sanitizer runtime; install from a build without PKMCAL_SANITIZE\")")
 endif()

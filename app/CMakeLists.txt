@@ -8,8 +8,9 @@ add_executable(pkmcal
   simulate_command.cpp
   calibrate_command.cpp
   bench_command.cpp
+  plugins_command.cpp
 )
 target_link_libraries(pkmcal PRIVATE
-  pkmcal::framework pkmcal::mechanisms pkmcal::nlopt
+  pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json pkmcal_warnings)
 set_target_properties(pkmcal PROPERTIES ENABLE_EXPORTS ON)

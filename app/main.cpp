@@ -8,15 +8,19 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <deque>
 #include <exception>
 #include <functional>
 #include <iostream>
 
 #include "commands.h"
+#include "plugins_command.h"
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/mechanisms/builtin_mechanisms.h"
 #include "pkmcal/plugins/nlopt_optimizer.h"
+#include "pkmcal/plugins/plugin_loader.h"
 
 namespace {
 
@@ -142,6 +146,28 @@ int main(int argc, char** argv) {
   init_cmd->add_option("--out", init.out, "Model file to write (JSON)")->required();
   init_cmd->callback([&] { run = [&](const auto& r) { return app::RunInit(r, init); }; });
 
+  // --- plugins: the `plugins` command and `--plugin PATH` ----------------------------------
+  app::PluginsOptions plugins;
+  CLI::App* plugins_cmd = app.add_subcommand(
+      "plugins", "List the registered mechanisms (built-in and from plugins) and optimizers");
+  plugins_cmd->add_flag("--json", plugins.json, "One JSON object on stdout");
+  plugins_cmd->callback([&] {
+    run = [&](const auto& r) { return app::RunPlugins(r, optimizers, plugins); };
+  });
+
+  // `--plugin PATH` (repeatable) before the command and on every subcommand: keep this after
+  // the last add_subcommand. Each occurrence takes one path.
+  std::vector<std::string> plugin_paths;
+  std::deque<std::vector<std::string>> command_plugin_paths;
+  const std::string plugin_help = "Load a mechanism plugin (shared library) first (repeatable)";
+  app.add_option("--plugin", plugin_paths, plugin_help)->allow_extra_args(false)->type_name("PATH");
+  for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    sub->add_option("--plugin", command_plugin_paths.emplace_back(), plugin_help)
+        ->allow_extra_args(false)
+        ->type_name("PATH");
+  }
+  // --- end plugins ------------------------------------------------------------------------
+
   // CLI11 reports an unknown command as "A subcommand is required": name it instead.
   std::string names;
   bool known = false;
@@ -165,9 +191,20 @@ int main(int argc, char** argv) {
     return Fail(2, e.what());
   }
 
+  // Declared outside the try: plugin libraries stay loaded until every machine and every
+  // exception made by their code is gone.
+  MechanismRegistry registry;
   try {
-    MechanismRegistry registry;
     RegisterBuiltinMechanisms(registry);
+    // --- plugins: PKMCAL_PLUGIN_PATH's folders at start, then each --plugin ----------------
+    if (const char* folders = std::getenv(kPluginPathVariable)) {
+      LoadMechanismPluginsFromSearchPath(registry, folders);
+    }
+    for (const std::vector<std::string>& paths : command_plugin_paths) {
+      plugin_paths.insert(plugin_paths.end(), paths.begin(), paths.end());
+    }
+    for (const std::string& path : plugin_paths) LoadMechanismPlugin(registry, path);
+    // --- end plugins ----------------------------------------------------------------------
     return run(registry);
   } catch (const UsageError& e) {
     return Fail(2, e.what());

@@ -32,4 +32,6 @@ target_include_directories(pkmcal_framework PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(pkmcal_framework
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE fmt::fmt nlohmann_json::nlohmann_json Boost::graph pkmcal_warnings)
+  PRIVATE fmt::fmt $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> Boost::graph pkmcal_warnings)
+# (nlohmann-json is header-only and used inside the library alone: consumers of the installed
+# package do not need it. Install rules and the package: the top-level CMakeLists.txt.)

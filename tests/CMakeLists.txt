@@ -23,12 +23,14 @@ add_executable(pkmcal_tests
   mechanisms/prs3_benchmark_test.cpp
   mechanisms/prs3_calibration_test.cpp
   mechanisms/mechanism_conformance_test.cpp
+  mechanisms/rps3_test.cpp
+  mechanisms/ups6_test.cpp
   plugins/nlopt_optimizer_test.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pkmcal_tests PRIVATE
   pkmcal_catch_main pkmcal::framework pkmcal::constraints pkmcal::mechanism_prs3
-  pkmcal::mechanisms pkmcal::nlopt
+  pkmcal::mechanism_rps3 pkmcal::mechanism_ups6 pkmcal::mechanisms pkmcal::nlopt
   fmt::fmt pkmcal_warnings)
 catch_discover_tests(pkmcal_tests)
 
@@ -36,3 +38,45 @@ catch_discover_tests(pkmcal_tests)
 add_test(NAME cli.contract
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:pkmcal>
           ${PROJECT_SOURCE_DIR}/examples/data)
+
+# --- Mechanism plugins: topologies, the loader, the installed package ----------------------
+# Small plugins the tests load (tests/plugins/test_plugin_*.cpp) and the out-of-tree example's
+# source built here too. They link no pkmcal library: they take the framework's symbols from
+# the executable that loads them (pkmcal and pkmcal_tests export theirs: ENABLE_EXPORTS), so
+# they run in the sanitizer build as well.
+set(PKMCAL_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test-plugins)
+set(pkmcal_test_plugins)
+foreach(plugin no_entry other_abi duplicate bad_topology 6pus)
+  set(source plugins/test_plugin_${plugin}.cpp)
+  if(plugin STREQUAL "6pus")
+    set(source ${PROJECT_SOURCE_DIR}/examples/out_of_tree_plugin/pus6_plugin.cpp)
+  endif()
+  add_library(pkmcal_test_plugin_${plugin} MODULE ${source})
+  target_include_directories(pkmcal_test_plugin_${plugin} PRIVATE
+    $<TARGET_PROPERTY:pkmcal_framework,INTERFACE_INCLUDE_DIRECTORIES>
+    $<TARGET_PROPERTY:pkmcal_constraints,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(pkmcal_test_plugin_${plugin} PRIVATE Eigen3::Eigen fmt::fmt pkmcal_warnings)
+  set_target_properties(pkmcal_test_plugin_${plugin} PROPERTIES
+    PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PKMCAL_TEST_PLUGIN_DIR})
+  list(APPEND pkmcal_test_plugins pkmcal_test_plugin_${plugin})
+endforeach()
+
+target_sources(pkmcal_tests PRIVATE plugins/plugin_loader_test.cpp)
+target_link_libraries(pkmcal_tests PRIVATE pkmcal::plugin_loader)
+target_compile_definitions(pkmcal_tests PRIVATE
+  PKMCAL_TEST_PLUGIN_DIR="${PKMCAL_TEST_PLUGIN_DIR}")
+set_target_properties(pkmcal_tests PROPERTIES ENABLE_EXPORTS ON)
+add_dependencies(pkmcal_tests ${pkmcal_test_plugins})
+
+# `pkmcal --plugin` and PKMCAL_PLUGIN_PATH: good and bad plugins through the command line.
+add_test(NAME plugins.cli
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/plugin_cli_test.sh $<TARGET_FILE:pkmcal>
+          ${PKMCAL_TEST_PLUGIN_DIR})
+# The installed package from outside: install this build into a temporary prefix, build
+# examples/out_of_tree_plugin against it, calibrate a simulated 6-PUS through the plugin.
+# Skipped (exit 77) in a sanitizer build, whose archives a plugin cannot link on its own.
+add_test(NAME plugins.install
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/plugin_install_test.sh
+          ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND} ${CMAKE_GENERATOR}
+          ${CMAKE_CXX_COMPILER} $<BOOL:${PKMCAL_SANITIZE}>)
+set_tests_properties(plugins.install PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)

@@ -19,12 +19,15 @@ void MechanismRegistry::Register(MechanismType type) {
                                  "positive number of actuators",
                                  type.name));
   }
-  if (type.topology) {
-    try {
-      type.topology->Check();
-    } catch (const TopologyError& e) {
-      throw TopologyError(fmt::format("mechanism '{}': {}", type.name, e.what()));
-    }
+  if (!type.topology) {
+    throw TopologyError(fmt::format("mechanism '{}' declares no topology (its bodies, joints and "
+                                    "limbs: MechanismType::topology, pkmcal/framework/topology.h)",
+                                    type.name));
+  }
+  try {
+    type.topology->Check();
+  } catch (const TopologyError& e) {
+    throw TopologyError(fmt::format("mechanism '{}': {}", type.name, e.what()));
   }
   const std::string name = type.name;
   types_.emplace(name, std::move(type));

@@ -22,7 +22,13 @@ std::unique_ptr<Optimizer> OptimizerRegistry::Create(const std::string& name) co
   const auto it = factories_.find(name);
   if (it != factories_.end()) return it->second();
   for (const Family& family : families_) {
-    if (name.rfind(family.prefix, 0) == 0) return family.factory(name.substr(family.prefix.size()));
+    if (name.rfind(family.prefix, 0) != 0) continue;
+    try {
+      return family.factory(name.substr(family.prefix.size()));
+    } catch (const UsageError& e) {
+      // The family lists its own valid names; add the others.
+      throw UsageError(fmt::format("{}; other optimizers: {}", e.what(), fmt::join(order_, ", ")));
+    }
   }
   throw UsageError(fmt::format("unknown optimizer '{}' (valid: {})", name, fmt::join(Names(), ", ")));
 }

@@ -15,9 +15,8 @@ namespace {
 struct JointEdge {
   int joint = -1;
 };
-using BodyGraph =
-    boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS, boost::no_property,
-                          JointEdge>;
+using BodyGraph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS,
+                                        boost::no_property, JointEdge>;
 
 std::string Sequence(const Topology& topology, const TopologyLimb& limb) {
   std::vector<std::string> letters;
@@ -59,13 +58,20 @@ int JointFreedoms(JointType type) {
 
 const char* JointLetter(JointType type) {
   switch (type) {
-    case JointType::kRevolute: return "R";
-    case JointType::kPrismatic: return "P";
-    case JointType::kHelical: return "H";
-    case JointType::kCylindrical: return "C";
-    case JointType::kUniversal: return "U";
-    case JointType::kPlanar: return "E";
-    case JointType::kSpherical: return "S";
+    case JointType::kRevolute:
+      return "R";
+    case JointType::kPrismatic:
+      return "P";
+    case JointType::kHelical:
+      return "H";
+    case JointType::kCylindrical:
+      return "C";
+    case JointType::kUniversal:
+      return "U";
+    case JointType::kPlanar:
+      return "E";
+    case JointType::kSpherical:
+      return "S";
   }
   return "?";
 }
@@ -78,8 +84,7 @@ Topology::Topology(int degrees_of_freedom, std::string base, std::string platfor
 
 void Topology::AddBody(std::string name) { bodies_.push_back(std::move(name)); }
 
-void Topology::AddJoint(std::string name, JointType type, std::string body_a,
-                        std::string body_b) {
+void Topology::AddJoint(std::string name, JointType type, std::string body_a, std::string body_b) {
   joints_.push_back({std::move(name), type, std::move(body_a), std::move(body_b)});
 }
 
@@ -130,13 +135,13 @@ std::string Topology::Summary() const {
 
 void Topology::Check() const {
   if (degrees_of_freedom_ < 1 || degrees_of_freedom_ > 6) {
-    throw TopologyError(fmt::format(
-        "topology: a rigid platform has 1 to 6 degrees of freedom, {} are declared",
-        degrees_of_freedom_));
+    throw TopologyError(
+        fmt::format("topology: a rigid platform has 1 to 6 degrees of freedom, {} are declared",
+                    degrees_of_freedom_));
   }
   if (base_ == platform_) {
-    throw TopologyError(fmt::format("topology: the base and the platform are the same body '{}'",
-                                    base_));
+    throw TopologyError(
+        fmt::format("topology: the base and the platform are the same body '{}'", base_));
   }
   std::map<std::string, int> body_index;
   for (const std::string& body : bodies_) {
@@ -155,15 +160,15 @@ void Topology::Check() const {
     }
     for (const std::string& body : {joint.body_a, joint.body_b}) {
       if (!body_index.count(body)) {
-        throw TopologyError(fmt::format("topology: joint '{}' connects body '{}', which is not "
-                                        "declared (AddBody)",
-                                        joint.name, body));
+        throw TopologyError(
+            fmt::format("topology: joint '{}' connects body '{}', which is not "
+                        "declared (AddBody)",
+                        joint.name, body));
       }
     }
     if (joint.body_a == joint.body_b) {
-      throw TopologyError(
-          fmt::format("topology: joint '{}' connects body '{}' to itself", joint.name,
-                      joint.body_a));
+      throw TopologyError(fmt::format("topology: joint '{}' connects body '{}' to itself",
+                                      joint.name, joint.body_a));
     }
     boost::add_edge(body_index.at(joint.body_a), body_index.at(joint.body_b),
                     JointEdge{static_cast<int>(j)}, graph);
@@ -187,9 +192,10 @@ void Topology::Check() const {
       }
       const auto [owner, fresh] = joint_owner.emplace(found->second, limb.name);
       if (!fresh) {
-        throw TopologyError(fmt::format("{}: joint '{}' is also in limb '{}': limbs share no "
-                                        "joints",
-                                        what, name, owner->second));
+        throw TopologyError(
+            fmt::format("{}: joint '{}' is also in limb '{}': limbs share no "
+                        "joints",
+                        what, name, owner->second));
       }
       int next = -1;
       for (const auto& edge : boost::make_iterator_range(boost::out_edges(body, graph))) {
@@ -206,9 +212,10 @@ void Topology::Check() const {
                                         bodies_[next], name));
       }
       if (next == platform && k + 1 < limb.joints.size()) {
-        throw TopologyError(fmt::format("{}: the chain reaches the platform at joint '{}', "
-                                        "before its last joint '{}'",
-                                        what, name, limb.joints.back()));
+        throw TopologyError(
+            fmt::format("{}: the chain reaches the platform at joint '{}', "
+                        "before its last joint '{}'",
+                        what, name, limb.joints.back()));
       }
       body = next;
     }
@@ -222,12 +229,12 @@ void Topology::Check() const {
 
   std::vector<int> component(bodies_.size());
   boost::connected_components(
-      graph, boost::make_iterator_property_map(component.begin(),
-                                               boost::get(boost::vertex_index, graph)));
+      graph,
+      boost::make_iterator_property_map(component.begin(), boost::get(boost::vertex_index, graph)));
   for (size_t b = 0; b < bodies_.size(); ++b) {
     if (component[b] != component[base]) {
-      throw TopologyError(fmt::format("topology: body '{}' is not connected to the base '{}'",
-                                      bodies_[b], base_));
+      throw TopologyError(
+          fmt::format("topology: body '{}' is not connected to the base '{}'", bodies_[b], base_));
     }
   }
 
@@ -255,8 +262,8 @@ void Topology::Check() const {
         "topology: the Gruebler-Kutzbach count M = 6 (N - 1 - J) + sum f = 6 ({} - 1 - {}) + {} "
         "= {} differs from the {} declared degrees of freedom; {}: check the joint types, or "
         "declare a mobility exception with its reason if the design is over-constrained",
-        bodies_.size(), joints_.size(), mobility - 6 * (static_cast<int>(bodies_.size()) - 1 -
-                                                        static_cast<int>(joints_.size())),
+        bodies_.size(), joints_.size(),
+        mobility - 6 * (static_cast<int>(bodies_.size()) - 1 - static_cast<int>(joints_.size())),
         mobility, degrees_of_freedom_, fmt::join(limbs, ", ")));
   }
 }

@@ -739,6 +739,48 @@ assert j['nominal'] == {'base_radius': 0.314, 'platform_radius': 0.2, 'link_leng
 expect_fail 2 "init: unknown mechanism lists the registered ones" "3-PRS" -- \
   "$PKMCAL" init 9-XYZ --out "$WORK/none.json"
 
+# bench: rows well-formed (timings are not checked here: machines are noisy)
+BENCH_ROW_KEYS="
+rows = [json.loads(line) for line in open(sys.argv[1]) if line.strip()]
+keys = ('method', 'optimizer', 'median_us', 'iterations', 'evaluations', 'status', 'final_rms_m',
+        'position_error_mean_m', 'position_error_max_m', 'orientation_error_mean_rad', 'orientation_error_max_rad')
+for r in rows:
+    for k in keys:
+        assert k in r, f'row {r.get(\"method\")}/{r.get(\"optimizer\")}: no {k}'
+    assert isinstance(r['status'], str) and r['status'], r
+    assert r['median_us'] > 0 and r['evaluations'] >= 1, r
+    if r['status'] == 'converged':
+        assert r['position_error_mean_m'] < 1e-4, r
+"
+run "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$DATA/validate.csv" --json --repeat 1
+cp "$OUT" "$WORK/bench.jsonl"
+if [ "$STATUS" = 0 ] && python3 -c "import json, sys
+$BENCH_ROW_KEYS
+methods = {r['method'] for r in rows}
+assert methods == {'two-step', 'two-step+refine', 'simultaneous', 'full-pose'}, methods
+two_step = {r['optimizer'] for r in rows if r['method'] == 'two-step'}
+assert len(two_step) >= 8, two_step
+for r in rows:
+    if r['optimizer'] in ('gauss-newton', 'levenberg-marquardt'):
+        assert r['status'] == 'converged', r
+" "$WORK/bench.jsonl" 2>"$WORK/bench.err"; then
+  pass "bench --json: the contract's keys, four methods, $(grep -c two-step\" "$WORK/bench.jsonl") two-step optimizers"
+else
+  fail "bench --json" "exit $STATUS; $(tr '\n' ' ' <"$WORK/bench.err" | cut -c1-300) $(stderr_text)"
+fi
+run "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$DATA/validate.csv" --json \
+  --repeat 1 --method two-step --optimizer nlopt:LD_AUGLAG --optimizer nlopt:LN_AUGLAG_EQ --optimizer nlopt:LD_MMA
+cp "$OUT" "$WORK/bench2.jsonl"
+[ "$STATUS" = 0 ] && python3 -c "import json, sys
+$BENCH_ROW_KEYS
+assert len(rows) == 3, rows" "$WORK/bench2.jsonl" \
+  && pass "bench: NLopt's crash-prone AUGLAG family runs, each row reported" \
+  || fail "bench: AUGLAG rows" "exit $STATUS; $(stderr_text)"
+expect_fail 2 "bench: unknown method is a usage error" "full-pose" -- \
+  "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$DATA/validate.csv" --method magic
+expect_fail 2 "bench: unknown optimizer is a usage error" "gauss-newton" -- \
+  "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$DATA/validate.csv" --optimizer nlopt:GN_DIRECT
+
 # ---------------------------------------------------------------------------------------------
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -30,7 +30,8 @@ struct MechanismType {
   std::function<void(ModelWriter& nominal)> write_default_nominal;
   /// The default half-range of every actuator input for simulation grids (m or rad).
   double default_input_range = 0.0;
-  /// Bodies, joints and limbs (topology.h); Register checks it. Required of plugins.
+  /// Bodies, joints and limbs (topology.h). Required: Register refuses a type without one
+  /// and checks it (Topology::Check).
   std::optional<Topology> topology;
   /// For a plugin's type: keeps its shared library loaded while the type (or anything made
   /// from it) exists. Empty for built-in types.
@@ -40,7 +41,8 @@ struct MechanismType {
 class MechanismRegistry {
  public:
   /// Adds a type; throws UsageError if the name is taken or the type is incomplete, and
-  /// TopologyError (naming the mechanism and the limb) if its topology fails Topology::Check.
+  /// TopologyError (naming the mechanism and the limb) if it declares no topology or one
+  /// that fails Topology::Check.
   void Register(MechanismType type);
   /// The type of that name; throws UsageError listing the registered names if unknown.
   const MechanismType& Find(const std::string& name) const;

@@ -56,14 +56,14 @@ void RegisterMechanismTypes(MechanismRegistry& registry, Factories&&... make_typ
 /// Defines the plugin's entry point. Arguments: functions (or other callables) with no
 /// arguments that return a pkmcal::MechanismType, registered in this order. Use once per
 /// shared library, at namespace scope.
-#define PKMCAL_REGISTER_MECHANISM_PLUGIN(...)                                                    \
-  extern "C" __attribute__((visibility("default"))) const ::pkmcal::PluginDescriptor*           \
-  pkmcal_plugin_descriptor() {                                                                   \
-    static const ::pkmcal::PluginDescriptor descriptor{                                          \
-        ::pkmcal::kPluginAbiVersion, sizeof(::pkmcal::MechanismType),                            \
-        [](::pkmcal::MechanismRegistry& registry) {                                              \
-          ::pkmcal::detail::RegisterMechanismTypes(registry, __VA_ARGS__);                       \
-        }};                                                                                      \
-    return &descriptor;                                                                          \
-  }                                                                                              \
+#define PKMCAL_REGISTER_MECHANISM_PLUGIN(...)                                         \
+  extern "C" __attribute__((visibility("default"))) const ::pkmcal::PluginDescriptor* \
+  pkmcal_plugin_descriptor() {                                                        \
+    static const ::pkmcal::PluginDescriptor descriptor{                               \
+        ::pkmcal::kPluginAbiVersion, sizeof(::pkmcal::MechanismType),                 \
+        [](::pkmcal::MechanismRegistry& registry) {                                   \
+          ::pkmcal::detail::RegisterMechanismTypes(registry, __VA_ARGS__);            \
+        }};                                                                           \
+    return &descriptor;                                                               \
+  }                                                                                   \
   static_assert(true, "PKMCAL_REGISTER_MECHANISM_PLUGIN ends with a semicolon")
