@@ -160,7 +160,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> plugin_paths;
   std::deque<std::vector<std::string>> command_plugin_paths;
   const std::string plugin_help = "Load a mechanism plugin (shared library) first (repeatable)";
-  app.add_option("--plugin", plugin_paths, plugin_help)->allow_extra_args(false)->type_name("PATH");
+  app.add_option("--plugin", plugin_paths, plugin_help)
+      ->allow_extra_args(false)
+      ->type_name("PATH");
   for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
     sub->add_option("--plugin", command_plugin_paths.emplace_back(), plugin_help)
         ->allow_extra_args(false)

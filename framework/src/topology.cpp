@@ -178,8 +178,12 @@ void Topology::Check() const {
   const int base = body_index.at(base_);
   const int platform = body_index.at(platform_);
   std::map<int, std::string> joint_owner;
+  std::set<std::string> limb_names;
   for (const TopologyLimb& limb : limbs_) {
     const std::string what = fmt::format("topology: limb '{}'", limb.name);
+    if (!limb_names.insert(limb.name).second) {
+      throw TopologyError(fmt::format("topology: two limbs are named '{}'", limb.name));
+    }
     if (limb.joints.empty()) throw TopologyError(what + " has no joints");
     // Walk the chain along the graph's edges from the base.
     int body = base;
@@ -254,14 +258,14 @@ void Topology::Check() const {
   if (mobility != degrees_of_freedom_) {
     std::vector<std::string> limbs;
     for (const TopologyLimb& limb : limbs_) {
-      limbs.push_back(fmt::format("limb '{}' {} ({} freedoms, {} constraints)", limb.name,
-                                  Sequence(*this, limb), LimbFreedoms(*this, limb),
-                                  6 - LimbFreedoms(*this, limb)));
+      limbs.push_back(fmt::format("limb '{}' {} ({} freedoms)", limb.name, Sequence(*this, limb),
+                                  LimbFreedoms(*this, limb)));
     }
     throw TopologyError(fmt::format(
         "topology: the Gruebler-Kutzbach count M = 6 (N - 1 - J) + sum f = 6 ({} - 1 - {}) + {} "
         "= {} differs from the {} declared degrees of freedom; {}: check the joint types, or "
-        "declare a mobility exception with its reason if the design is over-constrained",
+        "declare a mobility exception with its reason if the design is over-constrained or has "
+        "idle freedoms (such as a link spinning between two spherical joints)",
         bodies_.size(), joints_.size(),
         mobility - 6 * (static_cast<int>(bodies_.size()) - 1 - static_cast<int>(joints_.size())),
         mobility, degrees_of_freedom_, fmt::join(limbs, ", ")));

@@ -3,12 +3,13 @@
 // by hand from M = 6 (N - 1 - J) + sum f); the registry checks the topology on Register; the
 // loader refuses each kind of bad plugin with the file and the reason, registers a good one
 // with its path, and keeps its library loaded while a machine made from it exists.
-#include <catch2/catch.hpp>
+#include "pkmcal/plugins/plugin_loader.h"
 
 #include <dlfcn.h>
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -18,7 +19,6 @@
 #include "pkmcal/framework/plugin_api.h"
 #include "pkmcal/framework/topology.h"
 #include "pkmcal/mechanisms/builtin_mechanisms.h"
-#include "pkmcal/plugins/plugin_loader.h"
 
 using namespace pkmcal;
 using Catch::Matchers::Contains;
@@ -153,8 +153,7 @@ TEST_CASE("Topology: a chain out of order, from elsewhere or through a body twic
   }
 }
 
-TEST_CASE("Topology: undeclared, unconnected and self-connected bodies are refused",
-          "[topology]") {
+TEST_CASE("Topology: undeclared, unconnected and self-connected bodies are refused", "[topology]") {
   Topology topology = ThreeLimbs(3);
   SECTION("unknown body") {
     topology.AddJoint("J", JointType::kRevolute, "base", "nowhere");
@@ -163,6 +162,10 @@ TEST_CASE("Topology: undeclared, unconnected and self-connected bodies are refus
   SECTION("unconnected body") {
     topology.AddBody("loose");
     CHECK_THAT(Message(topology), Contains("body 'loose' is not connected to the base"));
+  }
+  SECTION("two limbs of one name") {
+    topology.AddLimb("limb 2", {});
+    CHECK_THAT(Message(topology), Contains("two limbs are named 'limb 2'"));
   }
   SECTION("self loop") {
     topology.AddJoint("J", JointType::kRevolute, "platform", "platform");
@@ -203,8 +206,9 @@ TEST_CASE("Topology: a justified over-constrained exception is accepted, unjusti
     planar.DeclareMobilityException(-3, "all revolute axes are parallel: a planar mechanism");
     CHECK_NOTHROW(planar.Check());
     REQUIRE(planar.mobility_exception());
-    CHECK(planar.mobility_exception()->reason == "all revolute axes are parallel: a planar "
-                                                 "mechanism");
+    CHECK(planar.mobility_exception()->reason ==
+          "all revolute axes are parallel: a planar "
+          "mechanism");
   }
   SECTION("for another count") {
     planar.DeclareMobilityException(-2, "all revolute axes are parallel");
@@ -288,9 +292,9 @@ TEST_CASE("PluginLoader: each kind of bad plugin is refused with the file and th
   }
   SECTION("a library without the entry point") {
     const std::string path = Plugin("pkmcal_test_plugin_no_entry");
-    CHECK_THAT(LoadError(registry, path),
-               Contains("plugin " + path + ": not a pkmcal plugin: it has no entry point "
-                                           "'pkmcal_plugin_descriptor'"));
+    CHECK_THAT(LoadError(registry, path), Contains("plugin " + path +
+                                                   ": not a pkmcal plugin: it has no entry point "
+                                                   "'pkmcal_plugin_descriptor'"));
   }
   SECTION("another ABI version") {
     const std::string path = Plugin("pkmcal_test_plugin_other_abi");
@@ -301,16 +305,17 @@ TEST_CASE("PluginLoader: each kind of bad plugin is refused with the file and th
   }
   SECTION("a name already taken") {
     const std::string path = Plugin("pkmcal_test_plugin_duplicate");
-    CHECK_THAT(LoadError(registry, path),
-               Contains("plugin " + path + ": mechanism '3-PRS' is already registered (by "
-                                           "built-in)"));
+    CHECK_THAT(LoadError(registry, path), Contains("plugin " + path +
+                                                   ": mechanism '3-PRS' is already registered (by "
+                                                   "built-in)"));
     CHECK(registry.Find("3-PRS").source == "built-in");
   }
   SECTION("a topology whose limb does not reach the platform") {
     const std::string path = Plugin("pkmcal_test_plugin_bad_topology");
     const std::string message = LoadError(registry, path);
-    CHECK_THAT(message, Contains("plugin " + path + ": registration failed: mechanism "
-                                                    "'test-broken-limb': topology: limb 'limb 2'"));
+    CHECK_THAT(message, Contains("plugin " + path +
+                                 ": registration failed: mechanism "
+                                 "'test-broken-limb': topology: limb 'limb 2'"));
     CHECK_THAT(message, Contains("does not reach the platform"));
   }
   CHECK(registry.Names() == before);

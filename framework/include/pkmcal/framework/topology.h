@@ -96,7 +96,7 @@ class Topology {
   /// "8 bodies, 9 joints, 3 limbs (P-R-S x3), mobility 3".
   std::string Summary() const;
 
-  /// Throws TopologyError naming the fault: a duplicated or unknown body or joint, a joint
+  /// Throws TopologyError naming the fault: a duplicated or unknown body, joint or limb, a joint
   /// that connects a body to itself, a limb whose chain does not start at the base, breaks,
   /// revisits a body or ends elsewhere than at the platform, a joint in two limbs, a body
   /// not connected to the base, or a mobility that differs from the declared degrees of
