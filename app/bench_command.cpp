@@ -16,7 +16,9 @@
 namespace pkmcal::app {
 namespace {
 
-nlohmann::json Number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+nlohmann::json Number(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+}
 
 struct Case {
   std::string method, optimizer;
@@ -30,9 +32,10 @@ std::vector<Case> Cases(const OptimizerRegistry& optimizers, const BenchOptions&
   for (const std::string& method : methods) {
     const auto& valid = CalibrationMethodNames();
     if (std::find(valid.begin(), valid.end(), method) == valid.end()) {
-      throw UsageError(fmt::format("--method: unknown method '{}' (valid: two-step, "
-                                   "two-step+refine, simultaneous, full-pose)",
-                                   method));
+      throw UsageError(
+          fmt::format("--method: unknown method '{}' (valid: two-step, "
+                      "two-step+refine, simultaneous, full-pose)",
+                      method));
     }
   }
   for (const std::string& name : options.optimizers) optimizers.Create(name);  // validates
@@ -57,7 +60,8 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
   const std::vector<Case> cases = Cases(optimizers, options);
   const LoadedModel model = LoadModel(mechanisms, options.model);
   const int actuators = model.mechanism->num_actuators();
-  const auto identify = std::make_shared<MeasurementSet>(ReadMeasurementCsv(options.data, actuators));
+  const auto identify =
+      std::make_shared<MeasurementSet>(ReadMeasurementCsv(options.data, actuators));
   const MeasurementSet validate = ReadMeasurementCsv(options.validate, actuators);
 
   if (!options.json) {
@@ -87,8 +91,9 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
               .count());
     }
     std::sort(times.begin(), times.end());
-    const double median = times.size() % 2 ? times[times.size() / 2]
-                                           : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
+    const double median = times.size() % 2
+                              ? times[times.size() / 2]
+                              : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
     row["median_us"] = median;
     row["repeat"] = static_cast<int>(times.size());
     row["iterations"] = result.iterations;

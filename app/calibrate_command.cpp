@@ -23,7 +23,9 @@ nlohmann::json Numbers(const Eigen::VectorXd& v) {
   return array;
 }
 
-nlohmann::json Finite(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+nlohmann::json Finite(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+}
 
 // The contract's `calibrate --report` object.
 nlohmann::json ReportJson(const std::string& mechanism, const std::string& optimizer,
@@ -79,8 +81,8 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   for (const StageReport& stage : calibration.result.stages) {
     for (const SubProblemReport& part : stage.parts) {
       if (part.summary.termination == Termination::kFailure) {
-        throw Error(fmt::format("stage '{}', {}: {} {}", stage.name, part.label,
-                                optimizer->Name(), part.summary.TerminationText()));
+        throw Error(fmt::format("stage '{}', {}: {} {}", stage.name, part.label, optimizer->Name(),
+                                part.summary.TerminationText()));
       }
     }
   }
@@ -97,7 +99,8 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   const std::vector<std::string> inputs = {options.model, options.data};
   std::string report;
   if (!options.report.empty()) {
-    report = ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result).dump(2) + "\n";
+    report =
+        ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result).dump(2) + "\n";
   }
   WriteFileAtomically(options.out, out.Format(), inputs);
   if (!report.empty()) WriteFileAtomically(options.report, report, inputs);

@@ -15,8 +15,8 @@ Eigen::VectorXd ParseNumberList(const std::string& text, const std::string& opti
   size_t start = 0;
   while (true) {
     const size_t comma = text.find(',', start);
-    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos
-                                                                     : comma - start);
+    std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     while (!item.empty() && item.front() == ' ') item.erase(item.begin());
     while (!item.empty() && item.back() == ' ') item.pop_back();
     if (!item.empty() && item.front() == '+') item.erase(item.begin());

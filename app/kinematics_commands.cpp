@@ -45,8 +45,7 @@ int RunForward(const MechanismRegistry& registry, const ForwardOptions& options)
                fk.pose.position.y(), fk.pose.position.z());
     fmt::print("quaternion (w,x,y,z)  {:.12f} {:.12f} {:.12f} {:.12f}\n", quaternion[0],
                quaternion[1], quaternion[2], quaternion[3]);
-    fmt::print("alpha, beta, gamma    {:.12f} {:.12f} {:.12f} rad\n", euler[0], euler[1],
-               euler[2]);
+    fmt::print("alpha, beta, gamma    {:.12f} {:.12f} {:.12f} rad\n", euler[0], euler[1], euler[2]);
     fmt::print("Newton iterations     {}\n", fk.iterations);
   }
   if (!fk.converged()) {
@@ -63,9 +62,10 @@ int RunInverse(const MechanismRegistry& registry, const InverseOptions& options)
   std::optional<Pose> given;
   if (!options.abz.empty()) {
     if (names != std::vector<std::string>{"alpha", "beta", "z"}) {
-      throw UsageError(fmt::format("--abz: the {} does not take alpha, beta, z as its "
-                                   "independent coordinates; give --pose",
-                                   mechanism.name()));
+      throw UsageError(
+          fmt::format("--abz: the {} does not take alpha, beta, z as its "
+                      "independent coordinates; give --pose",
+                      mechanism.name()));
     }
     independent = ParseNumberList(options.abz, "--abz", 3);
   } else {
@@ -88,19 +88,24 @@ int RunInverse(const MechanismRegistry& registry, const InverseOptions& options)
     const EulerUVW eb = EulerUVWFromRotation(pose->rotation);
     const char* labels[] = {"x", "y", "z", "alpha", "beta", "gamma"};
     const char* units[] = {"m", "m", "m", "rad", "rad", "rad"};
-    double differences[6] = {dp.x(), dp.y(), dp.z(), WrapAngle(ea[0] - eb[0]),
-                             WrapAngle(ea[1] - eb[1]), WrapAngle(ea[2] - eb[2])};
+    double differences[6] = {dp.x(),
+                             dp.y(),
+                             dp.z(),
+                             WrapAngle(ea[0] - eb[0]),
+                             WrapAngle(ea[1] - eb[1]),
+                             WrapAngle(ea[2] - eb[2])};
     std::string off;
     for (int k = 0; k < 6; ++k) {
       if (std::abs(differences[k]) > kReachTolerance) {
-        off += fmt::format("{}{} by {:.3g} {}", off.empty() ? "" : ", ", labels[k],
-                           differences[k], units[k]);
+        off += fmt::format("{}{} by {:.3g} {}", off.empty() ? "" : ", ", labels[k], differences[k],
+                           units[k]);
       }
     }
     if (!off.empty()) {
-      throw Error(fmt::format("the pose is not reachable by the {}: it differs from the "
-                              "mechanism's motion in {} (tolerance {:g})",
-                              mechanism.name(), off, kReachTolerance));
+      throw Error(
+          fmt::format("the pose is not reachable by the {}: it differs from the "
+                      "mechanism's motion in {} (tolerance {:g})",
+                      mechanism.name(), off, kReachTolerance));
     }
   }
   const InverseKinematicsResult ik = mechanism.InverseKinematics(*pose);
@@ -115,10 +120,10 @@ int RunInverse(const MechanismRegistry& registry, const InverseOptions& options)
       fmt::print("q{} = {:.12f}\n", i + 1, ik.inputs[i]);
     }
     const EulerUVW euler = EulerUVWFromRotation(pose->rotation);
-    fmt::print("pose: position {:.12f} {:.12f} {:.12f} m, alpha beta gamma {:.12f} {:.12f} "
-               "{:.12f} rad\n",
-               pose->position.x(), pose->position.y(), pose->position.z(), euler[0], euler[1],
-               euler[2]);
+    fmt::print(
+        "pose: position {:.12f} {:.12f} {:.12f} m, alpha beta gamma {:.12f} {:.12f} "
+        "{:.12f} rad\n",
+        pose->position.x(), pose->position.y(), pose->position.z(), euler[0], euler[1], euler[2]);
   }
   return 0;
 }

@@ -4,9 +4,9 @@
 // unknown mechanism or optimizer name); 1 any other failure. Every failure prints one line
 // on stderr. CLI11's own codes (100-115) and two-line messages are mapped here.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
@@ -15,12 +15,12 @@
 #include <iostream>
 
 #include "commands.h"
-#include "plugins_command.h"
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/mechanisms/builtin_mechanisms.h"
 #include "pkmcal/plugins/nlopt_optimizer.h"
 #include "pkmcal/plugins/plugin_loader.h"
+#include "plugins_command.h"
 
 namespace {
 
@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
   validate_cmd->add_option("--model", validate.model, "Model file (JSON)")->required();
   validate_cmd->add_option("--data", validate.data, "Measurement file (CSV)")->required();
   validate_cmd->add_flag("--json", validate.json, "One JSON object on stdout");
-  validate_cmd->callback([&] { run = [&](const auto& r) { return app::RunValidate(r, validate); }; });
+  validate_cmd->callback(
+      [&] { run = [&](const auto& r) { return app::RunValidate(r, validate); }; });
 
   app::ForwardOptions forward;
   CLI::App* fk_cmd = app.add_subcommand("fk", "Forward kinematics: the pose at given inputs");
@@ -68,8 +69,8 @@ int main(int argc, char** argv) {
   ik_cmd->add_option("--model", inverse.model, "Model file (JSON)")->required();
   CLI::Option* pose_opt =
       ik_cmd->add_option("--pose", inverse.pose, "Pose x,y,z,qw,qx,qy,qz (m, unit quaternion)");
-  CLI::Option* abz_opt = ik_cmd->add_option(
-      "--abz", inverse.abz, "Independent coordinates alpha,beta,z (rad, rad, m)");
+  CLI::Option* abz_opt = ik_cmd->add_option("--abz", inverse.abz,
+                                            "Independent coordinates alpha,beta,z (rad, rad, m)");
   pose_opt->excludes(abz_opt);
   ik_cmd->add_flag("--json", inverse.json, "JSON output");
   ik_cmd->callback([&] {
@@ -89,8 +90,9 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--range", simulate.range,
                       "Half-range A of every input, over [-A, A] (m or rad; default: the "
                       "mechanism's)");
-  sim_cmd->add_option("--noise", simulate.noise,
-                      "Standard deviation of the noise on each reflector coordinate (m)")
+  sim_cmd
+      ->add_option("--noise", simulate.noise,
+                   "Standard deviation of the noise on each reflector coordinate (m)")
       ->capture_default_str();
   sim_cmd->add_option("--form", simulate.form, "pose or points")->capture_default_str();
   sim_cmd->add_option("--perturb", simulate.perturb,
@@ -109,19 +111,20 @@ int main(int argc, char** argv) {
   cal_cmd->add_option("--model", calibrate.model, "Model file to start from (JSON)")->required();
   cal_cmd->add_option("--data", calibrate.data, "Measurement file (CSV)")->required();
   cal_cmd->add_option("--out", calibrate.out, "Identified model file to write (JSON)")->required();
-  cal_cmd->add_option("--optimizer", calibrate.optimizer,
-                      "gauss-newton, levenberg-marquardt or nlopt:ALGORITHM")
+  cal_cmd
+      ->add_option("--optimizer", calibrate.optimizer,
+                   "gauss-newton, levenberg-marquardt or nlopt:ALGORITHM")
       ->capture_default_str();
   cal_cmd->add_flag("--refine", calibrate.refine,
                     "Add the joint refinement stage (all parameters of each limb at once)");
   cal_cmd->add_option("--report", calibrate.report, "Write the calibration report (JSON)");
-  cal_cmd->add_option("--threads", calibrate.threads,
-                      "Threads for the independent sub-problems of large stages (the result "
-                      "is the same)")
+  cal_cmd
+      ->add_option("--threads", calibrate.threads,
+                   "Threads for the independent sub-problems of large stages (the result "
+                   "is the same)")
       ->capture_default_str();
-  cal_cmd->callback([&] {
-    run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); };
-  });
+  cal_cmd->callback(
+      [&] { run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); }; });
 
   app::BenchOptions bench;
   CLI::App* bench_cmd = app.add_subcommand(
@@ -135,9 +138,8 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--repeat", bench.repeat, "Runs per case; the median time is reported")
       ->capture_default_str();
   bench_cmd->add_flag("--json", bench.json, "One JSON object per line per (method, optimizer)");
-  bench_cmd->callback([&] {
-    run = [&](const auto& r) { return app::RunBench(r, optimizers, bench); };
-  });
+  bench_cmd->callback(
+      [&] { run = [&](const auto& r) { return app::RunBench(r, optimizers, bench); }; });
 
   app::InitOptions init;
   CLI::App* init_cmd = app.add_subcommand(
@@ -151,18 +153,15 @@ int main(int argc, char** argv) {
   CLI::App* plugins_cmd = app.add_subcommand(
       "plugins", "List the registered mechanisms (built-in and from plugins) and optimizers");
   plugins_cmd->add_flag("--json", plugins.json, "One JSON object on stdout");
-  plugins_cmd->callback([&] {
-    run = [&](const auto& r) { return app::RunPlugins(r, optimizers, plugins); };
-  });
+  plugins_cmd->callback(
+      [&] { run = [&](const auto& r) { return app::RunPlugins(r, optimizers, plugins); }; });
 
   // `--plugin PATH` (repeatable) before the command and on every subcommand: keep this after
   // the last add_subcommand. Each occurrence takes one path.
   std::vector<std::string> plugin_paths;
   std::deque<std::vector<std::string>> command_plugin_paths;
   const std::string plugin_help = "Load a mechanism plugin (shared library) first (repeatable)";
-  app.add_option("--plugin", plugin_paths, plugin_help)
-      ->allow_extra_args(false)
-      ->type_name("PATH");
+  app.add_option("--plugin", plugin_paths, plugin_help)->allow_extra_args(false)->type_name("PATH");
   for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
     sub->add_option("--plugin", command_plugin_paths.emplace_back(), plugin_help)
         ->allow_extra_args(false)

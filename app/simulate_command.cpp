@@ -31,8 +31,8 @@ int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& option
   const int actuators = model.mechanism->num_actuators();
   const double configurations = std::pow(options.grid, actuators);
   if (configurations > 2e6) {
-    throw UsageError(fmt::format("--grid {}: {} configurations is more than 2e6", options.grid,
-                                 configurations));
+    throw UsageError(
+        fmt::format("--grid {}: {} configurations is more than 2e6", options.grid, configurations));
   }
 
   ExperimentOptions experiment_options;

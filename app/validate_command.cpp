@@ -21,8 +21,7 @@ nlohmann::json StatisticsJson(const std::optional<ErrorStatistics>& s) {
 
 int RunValidate(const MechanismRegistry& registry, const ValidateOptions& options) {
   const LoadedModel model = LoadModel(registry, options.model);
-  const MeasurementSet data =
-      ReadMeasurementCsv(options.data, model.mechanism->num_actuators());
+  const MeasurementSet data = ReadMeasurementCsv(options.data, model.mechanism->num_actuators());
   const ValidationReport report = ValidateModel(*model.mechanism, data);
 
   if (options.json) {

@@ -20,7 +20,8 @@ namespace {
 
 // Mean |plane residual| and mean |link-length residual| of a machine on measured rows: the
 // quantities of the seed's Figs. 5 and 6.
-std::pair<double, double> MeanClosureResiduals(const Mechanism& machine, const MeasurementSet& rows) {
+std::pair<double, double> MeanClosureResiduals(const Mechanism& machine,
+                                               const MeasurementSet& rows) {
   double plane = 0.0, length = 0.0;
   for (const Measurement& m : rows.rows) {
     Vector6d c;
@@ -68,10 +69,11 @@ int main(int argc, char** argv) {
   const auto [plane_residual, length_residual] =
       MeanClosureResiduals(*two_step.identified, experiment.identify);
 
-  fmt::print("The seed's 3-PRS experiment in simulation: {} identify / {} validate configurations,\n"
-             "manufacturing errors ~{} m, tracker noise {} m per coordinate, seed {}.\n\n",
-             experiment.identify.rows.size(), experiment.validate.rows.size(), options.perturb,
-             options.noise_sigma, options.seed);
+  fmt::print(
+      "The seed's 3-PRS experiment in simulation: {} identify / {} validate configurations,\n"
+      "manufacturing errors ~{} m, tracker noise {} m per coordinate, seed {}.\n\n",
+      experiment.identify.rows.size(), experiment.validate.rows.size(), options.perturb,
+      options.noise_sigma, options.seed);
   fmt::print("{:<58}{:>12}{:>22}\n", "", "pkmcal", "seed (real machine)");
   auto row = [](const std::string& what, const std::string& ours, const std::string& seed) {
     fmt::print("{:<58}{:>12}{:>22}\n", what, ours, seed);
@@ -84,20 +86,23 @@ int main(int argc, char** argv) {
       std::to_string(MaxIterations(two_step.result.stages[1])), "<= 5");
   row("step 2: mean link-length residual [m]", e(length_residual), "~2e-04");
   row("validation, nominal model: mean position error [m]", e(before.position->mean), "1.64e-02");
-  row("validation, nominal model: mean orientation error [rad]", e(before.orientation->mean), "6.46e-02");
+  row("validation, nominal model: mean orientation error [rad]", e(before.orientation->mean),
+      "6.46e-02");
   row("validation, two-step: mean position error [m]", e(after.position->mean), "1.56e-04");
   row("validation, two-step: mean orientation error [rad]", e(after.orientation->mean), "1.13e-03");
   row("validation, two-step + refinement: position [m]", e(after_refine.position->mean), "-");
-  row("validation, two-step + refinement: orientation [rad]", e(after_refine.orientation->mean), "-");
+  row("validation, two-step + refinement: orientation [rad]", e(after_refine.orientation->mean),
+      "-");
   row("noise floor (the true machine): position [m]", e(floor.position->mean), "-");
   row("noise floor (the true machine): orientation [rad]", e(floor.orientation->mean), "-");
   row("two-step vs noise-free truth: position [m]", e(after_exact.position->mean), "-");
   row("two-step vs noise-free truth: orientation [rad]", e(after_exact.orientation->mean), "-");
   row("refined vs noise-free truth: position [m]", e(refine_exact.position->mean), "-");
   row("refined vs noise-free truth: orientation [rad]", e(refine_exact.orientation->mean), "-");
-  fmt::print("\nThe seed's figures come from a real machine whose errors its model does not all\n"
-             "have; in simulation the calibrated model reaches the tracker's noise floor. Orientation\n"
-             "after step 2 stays above it (step 1 leaves the joints' tangential positions weakly\n"
-             "determined); the joint refinement of each limb's ten parameters closes that gap.\n");
+  fmt::print(
+      "\nThe seed's figures come from a real machine whose errors its model does not all\n"
+      "have; in simulation the calibrated model reaches the tracker's noise floor. Orientation\n"
+      "after step 2 stays above it (step 1 leaves the joints' tangential positions weakly\n"
+      "determined); the joint refinement of each limb's ten parameters closes that gap.\n");
   return 0;
 }

@@ -1,16 +1,16 @@
 // The geometric constraints' residuals and Jacobians; the math is in each header. Each
 // constraint holds a batch of measurements, one residual (three for a line) per measurement,
 // Jacobians row-major with one row per residual.
-#include <Eigen/Core>
-#include <cmath>
 #include <fmt/format.h>
 
-#include "pkmcal/framework/error.h"
+#include <Eigen/Core>
+#include <cmath>
 
 #include "pkmcal/constraints/planar_point_on_circle.h"
 #include "pkmcal/constraints/point_on_line.h"
 #include "pkmcal/constraints/point_on_plane.h"
 #include "pkmcal/constraints/point_on_sphere.h"
+#include "pkmcal/framework/error.h"
 
 namespace pkmcal {
 namespace {
@@ -27,9 +27,10 @@ void PutMatrix(double* out, const Eigen::Matrix3d& matrix) {
 }
 void CheckSizes(const char* constraint, size_t measurements, size_t inputs) {
   if (measurements != inputs) {
-    throw Error(fmt::format("{}: {} measurements but {} inputs; one input per measurement is "
-                            "needed",
-                            constraint, measurements, inputs));
+    throw Error(
+        fmt::format("{}: {} measurements but {} inputs; one input per measurement is "
+                    "needed",
+                    constraint, measurements, inputs));
   }
 }
 

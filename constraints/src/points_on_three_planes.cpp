@@ -1,8 +1,8 @@
 #include "pkmcal/constraints/points_on_three_planes.h"
 
-#include <Eigen/QR>
 #include <fmt/format.h>
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 
@@ -34,9 +34,10 @@ std::optional<Pose> PoseOnThreePlanes(const std::array<PlaneAndPoint, 3>& planes
   const double radius = std::hypot(A, B);
   if (!(std::abs(D) <= radius)) {
     if (why) {
-      *why = fmt::format("no platform rotation gamma puts the joints on their planes at "
-                         "alpha={}, beta={}, z={}",
-                         alpha, beta, z);
+      *why = fmt::format(
+          "no platform rotation gamma puts the joints on their planes at "
+          "alpha={}, beta={}, z={}",
+          alpha, beta, z);
     }
     return std::nullopt;
   }

@@ -1,9 +1,9 @@
 #include "pkmcal/framework/calibration_methods.h"
 
-#include <Eigen/LU>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <Eigen/LU>
 #include <cmath>
 
 #include "pkmcal/framework/error.h"
@@ -43,7 +43,8 @@ void Scatter(const Eigen::MatrixXd& J, const std::vector<int>& sizes, int row, i
   for (size_t k = 0; k < sizes.size(); ++k) {
     if (jacobians[k]) {
       for (int i = 0; i < J.rows(); ++i) {
-        for (int c = 0; c < sizes[k]; ++c) jacobians[k][(row + i) * sizes[k] + c] = J(i, column + c);
+        for (int c = 0; c < sizes[k]; ++c)
+          jacobians[k][(row + i) * sizes[k] + c] = J(i, column + c);
       }
     }
     column += sizes[k];
@@ -61,10 +62,10 @@ Eigen::Matrix3d Hat(const Eigen::Vector3d& w) {
 Eigen::Matrix3d InverseLeftJacobian(const Eigen::Vector3d& phi) {
   const double theta = phi.norm();
   const Eigen::Matrix3d W = Hat(phi);
-  const double coefficient = theta < 1e-6 ? 1.0 / 12.0
-                                          : 1.0 / (theta * theta) -
-                                                (1.0 + std::cos(theta)) /
-                                                    (2.0 * theta * std::sin(theta));
+  const double coefficient =
+      theta < 1e-6
+          ? 1.0 / 12.0
+          : 1.0 / (theta * theta) - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
   return Eigen::Matrix3d::Identity() - 0.5 * W + coefficient * W * W;
 }
 
@@ -78,7 +79,9 @@ const std::vector<std::string>& CalibrationMethodNames() {
 
 ClosureResiduals::ClosureResiduals(const Mechanism& prototype,
                                    std::shared_ptr<const MeasurementSet> data)
-    : prototype_(prototype), data_(std::move(data)), layout_(prototype.Parameters()),
+    : prototype_(prototype),
+      data_(std::move(data)),
+      layout_(prototype.Parameters()),
       names_(Names(*layout_)) {}
 
 int ClosureResiduals::NumResiduals() const { return 6 * static_cast<int>(data_->rows.size()); }
@@ -103,8 +106,11 @@ void ClosureResiduals::Evaluate(const double* const* blocks, double* residuals,
 FullPoseResiduals::FullPoseResiduals(const Mechanism& prototype,
                                      std::shared_ptr<const MeasurementSet> data,
                                      double length_scale)
-    : prototype_(prototype), data_(std::move(data)), length_scale_(length_scale),
-      layout_(prototype.Parameters()), names_(Names(*layout_)) {
+    : prototype_(prototype),
+      data_(std::move(data)),
+      length_scale_(length_scale),
+      layout_(prototype.Parameters()),
+      names_(Names(*layout_)) {
   for (const Measurement& m : data_->rows) warm_starts_.push_back(prototype.InitialGuess(m.inputs));
 }
 
@@ -161,8 +167,8 @@ MethodResult FromCalibration(const std::string& method, Calibration&& calibratio
       count += part.analysis.num_residuals;
       if (!part.summary.converged() && result.converged) {
         result.converged = false;
-        result.status = fmt::format("{} ({}, {})", part.summary.TerminationText(), stage.name,
-                                    part.label);
+        result.status =
+            fmt::format("{} ({}, {})", part.summary.TerminationText(), stage.name, part.label);
       }
     }
   }
@@ -179,7 +185,8 @@ MethodResult SolveAllAtOnce(const std::string& method, const Mechanism& start,
   if (method == "simultaneous") {
     problem.AddTerm(std::make_shared<ClosureResiduals>(start, data), names);
   } else {
-    problem.AddTerm(std::make_shared<FullPoseResiduals>(start, data, start.PlatformRadius()), names);
+    problem.AddTerm(std::make_shared<FullPoseResiduals>(start, data, start.PlatformRadius()),
+                    names);
   }
   for (const std::string& name : names) problem.SetFree(name);
   const IdentificationAnalysis analysis = AnalyzeIdentification(problem);
@@ -208,7 +215,8 @@ MethodResult RunCalibrationMethod(const std::string& method, const Mechanism& st
   if (method == "two-step" || method == "two-step+refine") {
     CalibrationOptions options;
     options.refine = method == "two-step+refine";
-    return FromCalibration(method, Calibrate(start, std::move(data), optimizer, options, run_options));
+    return FromCalibration(method,
+                           Calibrate(start, std::move(data), optimizer, options, run_options));
   }
   if (method == "simultaneous" || method == "full-pose") {
     return SolveAllAtOnce(method, start, std::move(data), optimizer, run_options);

@@ -49,13 +49,13 @@ void CalibrationPlan::Validate() const {
   const Graph graph = BuildGraph(stages_, index);
   std::vector<int> component(stages_.size());
   const int components = boost::strong_components(
-      graph, boost::make_iterator_property_map(component.begin(),
-                                               boost::get(boost::vertex_index, graph)));
+      graph,
+      boost::make_iterator_property_map(component.begin(), boost::get(boost::vertex_index, graph)));
   std::map<int, std::vector<std::string>> members;
   for (size_t i = 0; i < stages_.size(); ++i) members[component[i]].push_back(stages_[i].name);
   for (size_t i = 0; i < stages_.size(); ++i) {
-    const bool self_loop = std::count(stages_[i].depends_on.begin(), stages_[i].depends_on.end(),
-                                      stages_[i].name) > 0;
+    const bool self_loop =
+        std::count(stages_[i].depends_on.begin(), stages_[i].depends_on.end(), stages_[i].name) > 0;
     if (members[component[i]].size() > 1 || self_loop) {
       throw PlanError(fmt::format("plan: the stages {} depend on each other in a cycle",
                                   fmt::join(members[component[i]], ", ")));
@@ -80,9 +80,10 @@ void CalibrationPlan::Validate() const {
         produced = produced || std::find(p.begin(), p.end(), block) != p.end();
       }
       if (!produced) {
-        throw PlanError(fmt::format("plan: stage '{}' reads block '{}', which neither the "
-                                    "initial values nor a stage it depends on produces",
-                                    stage.name, block));
+        throw PlanError(
+            fmt::format("plan: stage '{}' reads block '{}', which neither the "
+                        "initial values nor a stage it depends on produces",
+                        stage.name, block));
       }
     }
   }
@@ -113,7 +114,6 @@ std::vector<int> CalibrationPlan::Order() const {
   }
   return order;
 }
-
 
 namespace {
 

@@ -1,7 +1,8 @@
 #include "pkmcal/framework/forward_kinematics.h"
 
-#include <Eigen/LU>
 #include <fmt/format.h>
+
+#include <Eigen/LU>
 
 namespace pkmcal {
 
@@ -10,9 +11,10 @@ std::string ForwardKinematicsResult::Describe() const {
     case ForwardKinematicsStatus::kConverged:
       return fmt::format("converged in {} iterations", iterations);
     case ForwardKinematicsStatus::kNotConverged:
-      return fmt::format("did not converge in {} iterations (closure residual {:.3g} m): "
-                         "the inputs may be unreachable",
-                         iterations, residual_norm);
+      return fmt::format(
+          "did not converge in {} iterations (closure residual {:.3g} m): "
+          "the inputs may be unreachable",
+          iterations, residual_norm);
     case ForwardKinematicsStatus::kSingular:
       return fmt::format("singular closure Jacobian after {} iterations", iterations);
     case ForwardKinematicsStatus::kOtherAssemblyMode:

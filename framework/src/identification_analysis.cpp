@@ -1,7 +1,6 @@
 #include "pkmcal/framework/identification_analysis.h"
 
 #include <Eigen/Eigenvalues>
-
 #include <cmath>
 #include <limits>
 

@@ -38,10 +38,9 @@ void LeastSquaresProblem::AddTermOnBlocks(std::shared_ptr<const Constraint> cons
   for (size_t k = 0; k < sizes.size(); ++k) {
     if (blocks[k]->value.size() != sizes[k]) {
       const std::vector<std::string> roles = term.constraint->BlockRoles();
-      throw Error(fmt::format("constraint {}: block '{}' ({}) has {} values, expected {}",
-                              term.constraint->Name(), blocks[k]->name,
-                              k < roles.size() ? roles[k] : "?", blocks[k]->value.size(),
-                              sizes[k]));
+      throw Error(fmt::format(
+          "constraint {}: block '{}' ({}) has {} values, expected {}", term.constraint->Name(),
+          blocks[k]->name, k < roles.size() ? roles[k] : "?", blocks[k]->value.size(), sizes[k]));
     }
   }
   cache_.valid = false;
@@ -73,9 +72,9 @@ void LeastSquaresProblem::IndexTerm(Term& term) const {
   term.free_index.assign(term.blocks.size(), -1);
   max_blocks_per_term_ = std::max(max_blocks_per_term_, static_cast<int>(term.blocks.size()));
   for (size_t k = 0; k < term.blocks.size(); ++k) {
-    max_jacobian_size_ = std::max(
-        max_jacobian_size_,
-        static_cast<int>(term.constraint->NumResiduals() * term.blocks[k]->value.size()));
+    max_jacobian_size_ =
+        std::max(max_jacobian_size_,
+                 static_cast<int>(term.constraint->NumResiduals() * term.blocks[k]->value.size()));
     for (size_t f = 0; f < free_blocks_.size(); ++f) {
       if (free_blocks_[f] == term.blocks[k]) {
         term.tangent_offsets[k] = free_offsets_[f];

@@ -14,8 +14,7 @@ Eigen::VectorXd EuclideanManifold::Plus(const Eigen::VectorXd& x,
                                         const Eigen::VectorXd& delta) const {
   return x + delta;
 }
-Eigen::VectorXd EuclideanManifold::Minus(const Eigen::VectorXd& y,
-                                         const Eigen::VectorXd& x) const {
+Eigen::VectorXd EuclideanManifold::Minus(const Eigen::VectorXd& y, const Eigen::VectorXd& x) const {
   return y - x;
 }
 Eigen::MatrixXd EuclideanManifold::PlusJacobian(const Eigen::VectorXd&) const {
@@ -76,8 +75,7 @@ Eigen::VectorXd RotationManifold::Plus(const Eigen::VectorXd& x,
                                        const Eigen::VectorXd& delta) const {
   return AsVector(ExpRotation(Eigen::Vector3d(delta)) * AsRotation(x));
 }
-Eigen::VectorXd RotationManifold::Minus(const Eigen::VectorXd& y,
-                                        const Eigen::VectorXd& x) const {
+Eigen::VectorXd RotationManifold::Minus(const Eigen::VectorXd& y, const Eigen::VectorXd& x) const {
   return LogRotation(AsRotation(y) * AsRotation(x).transpose());
 }
 Eigen::MatrixXd RotationManifold::PlusJacobian(const Eigen::VectorXd& x) const {
@@ -109,8 +107,6 @@ Eigen::VectorXd PointInPlaneManifold::Minus(const Eigen::VectorXd& y,
                                             const Eigen::VectorXd& x) const {
   return basis_.transpose() * (y - x);
 }
-Eigen::MatrixXd PointInPlaneManifold::PlusJacobian(const Eigen::VectorXd&) const {
-  return basis_;
-}
+Eigen::MatrixXd PointInPlaneManifold::PlusJacobian(const Eigen::VectorXd&) const { return basis_; }
 
 }  // namespace pkmcal

@@ -39,9 +39,8 @@ std::vector<Field> SplitFields(std::string_view line) {
   size_t start = 0;
   while (true) {
     const size_t comma = line.find(',', start);
-    const std::string_view raw =
-        line.substr(start, comma == std::string_view::npos ? std::string_view::npos
-                                                           : comma - start);
+    const std::string_view raw = line.substr(
+        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
     int leading = 0;
     const std::string_view text = Trim(raw, &leading);
     fields.push_back({text, static_cast<int>(start) + leading + 1});
@@ -70,9 +69,8 @@ class Parser {
     size_t start = 0;
     while (start <= all.size()) {
       const size_t newline = all.find('\n', start);
-      std::string_view line =
-          all.substr(start, newline == std::string_view::npos ? std::string_view::npos
-                                                              : newline - start);
+      std::string_view line = all.substr(
+          start, newline == std::string_view::npos ? std::string_view::npos : newline - start);
       start = newline == std::string_view::npos ? all.size() + 1 : newline + 1;
       ++line_number;
       if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
@@ -82,8 +80,8 @@ class Parser {
         ReadHeader(line, line_number, &set.form);
         have_header = true;
       } else {
-        set.rows.push_back(ReadRow(line, line_number, static_cast<int>(set.rows.size()) + 1,
-                                   set.form));
+        set.rows.push_back(
+            ReadRow(line, line_number, static_cast<int>(set.rows.size()) + 1, set.form));
       }
     }
     if (!have_header) Fail(0, 0, "no header line (the file is empty or only comments)");
@@ -155,8 +153,7 @@ class Parser {
     return missing.empty() ? "" : fmt::format("; missing column '{}'", missing);
   }
 
-  double Number(const std::vector<Field>& fields, const std::string& name,
-                int line_number) const {
+  double Number(const std::vector<Field>& fields, const std::string& name, int line_number) const {
     const Field& f = fields[index_.at(name)];
     if (f.text.empty()) Fail(line_number, f.column, fmt::format("column '{}': empty value", name));
     std::string_view digits = f.text;
@@ -168,12 +165,10 @@ class Parser {
         Fail(line_number, f.column,
              fmt::format("column '{}': value '{}' is out of range", name, f.text));
       }
-      Fail(line_number, f.column,
-           fmt::format("column '{}': '{}' is not a number", name, f.text));
+      Fail(line_number, f.column, fmt::format("column '{}': '{}' is not a number", name, f.text));
     }
     if (!std::isfinite(value)) {
-      Fail(line_number, f.column,
-           fmt::format("column '{}': non-finite value '{}'", name, f.text));
+      Fail(line_number, f.column, fmt::format("column '{}': non-finite value '{}'", name, f.text));
     }
     return value;
   }
@@ -199,9 +194,8 @@ class Parser {
                       MeasurementForm form) const {
     const std::vector<Field> fields = SplitFields(line);
     if (fields.size() != header_.size()) {
-      const int column = fields.size() > header_.size()
-                             ? fields[header_.size()].column
-                             : static_cast<int>(line.size()) + 1;
+      const int column = fields.size() > header_.size() ? fields[header_.size()].column
+                                                        : static_cast<int>(line.size()) + 1;
       Fail(line_number, column,
            fmt::format("expected {} fields as in the header, found {}", header_.size(),
                        fields.size()));
@@ -223,8 +217,7 @@ class Parser {
       m.pose.position = {Number(fields, "x", line_number), Number(fields, "y", line_number),
                          Number(fields, "z", line_number)};
       const Eigen::Vector4d q(Number(fields, "qw", line_number), Number(fields, "qx", line_number),
-                              Number(fields, "qy", line_number),
-                              Number(fields, "qz", line_number));
+                              Number(fields, "qy", line_number), Number(fields, "qz", line_number));
       const double norm = q.norm();
       if (!(std::abs(norm - 1.0) <= 1e-3)) {
         Fail(line_number, fields[index_.at("qw")].column,

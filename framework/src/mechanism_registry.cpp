@@ -15,14 +15,16 @@ void MechanismRegistry::Register(MechanismType type) {
                                  types_.at(type.name).source));
   }
   if (!type.create || type.num_actuators <= 0) {
-    throw UsageError(fmt::format("mechanism '{}' is incomplete: it needs a factory and a "
-                                 "positive number of actuators",
-                                 type.name));
+    throw UsageError(
+        fmt::format("mechanism '{}' is incomplete: it needs a factory and a "
+                    "positive number of actuators",
+                    type.name));
   }
   if (!type.topology) {
-    throw TopologyError(fmt::format("mechanism '{}' declares no topology (its bodies, joints and "
-                                    "limbs: MechanismType::topology, pkmcal/framework/topology.h)",
-                                    type.name));
+    throw TopologyError(
+        fmt::format("mechanism '{}' declares no topology (its bodies, joints and "
+                    "limbs: MechanismType::topology, pkmcal/framework/topology.h)",
+                    type.name));
   }
   try {
     type.topology->Check();
@@ -38,8 +40,8 @@ bool MechanismRegistry::Contains(const std::string& name) const { return types_.
 const MechanismType& MechanismRegistry::Find(const std::string& name) const {
   const auto it = types_.find(name);
   if (it == types_.end()) {
-    throw UsageError(fmt::format("unknown mechanism '{}' (registered: {})", name,
-                                 fmt::join(Names(), ", ")));
+    throw UsageError(
+        fmt::format("unknown mechanism '{}' (registered: {})", name, fmt::join(Names(), ", ")));
   }
   return it->second;
 }

@@ -17,7 +17,9 @@ ModelWriter::~ModelWriter() = default;
 ModelWriter::ModelWriter(ModelWriter&&) noexcept = default;
 ModelWriter& ModelWriter::operator=(ModelWriter&&) noexcept = default;
 
-void ModelWriter::Set(std::string_view key, double value) { impl_->object[std::string(key)] = value; }
+void ModelWriter::Set(std::string_view key, double value) {
+  impl_->object[std::string(key)] = value;
+}
 void ModelWriter::Set(std::string_view key, const Eigen::Vector3d& value) {
   impl_->object[std::string(key)] = {value.x(), value.y(), value.z()};
 }

@@ -111,8 +111,8 @@ class Scanner {
         ++i_;
       }
     } else {
-      while (i_ < s_.size() && s_[i_] != ',' && s_[i_] != '}' && s_[i_] != ']' &&
-             s_[i_] != ' ' && s_[i_] != '\n' && s_[i_] != '\r' && s_[i_] != '\t')
+      while (i_ < s_.size() && s_[i_] != ',' && s_[i_] != '}' && s_[i_] != ']' && s_[i_] != ' ' &&
+             s_[i_] != '\n' && s_[i_] != '\r' && s_[i_] != '\t')
         ++i_;
     }
   }
@@ -132,12 +132,8 @@ std::pair<int, int> LocateJsonValue(const std::string& text,
 }  // namespace detail
 
 namespace {
-const nlohmann::json& Json(const void* value) {
-  return *static_cast<const nlohmann::json*>(value);
-}
-const char* TypeName(const nlohmann::json& j) {
-  return j.type_name();
-}
+const nlohmann::json& Json(const void* value) { return *static_cast<const nlohmann::json*>(value); }
+const char* TypeName(const nlohmann::json& j) { return j.type_name(); }
 }  // namespace
 
 ModelNode::ModelNode(std::shared_ptr<const detail::ModelDocument> document, const void* value,
@@ -161,9 +157,7 @@ void ModelNode::Fail(const std::string& what) const { throw InvalidValueError(De
 bool ModelNode::IsObject() const { return Json(value_).is_object(); }
 bool ModelNode::IsArray() const { return Json(value_).is_array(); }
 
-bool ModelNode::Has(std::string_view key) const {
-  return IsObject() && Json(value_).contains(key);
-}
+bool ModelNode::Has(std::string_view key) const { return IsObject() && Json(value_).contains(key); }
 
 ModelNode ModelNode::Child(std::string_view key) const {
   if (!IsObject()) {
@@ -175,7 +169,8 @@ ModelNode ModelNode::Child(std::string_view key) const {
   }
   std::vector<std::string> tokens = tokens_;
   tokens.emplace_back(key);
-  return ModelNode(document_, &*it, path_.empty() ? std::string(key) : path_ + "." + std::string(key),
+  return ModelNode(document_, &*it,
+                   path_.empty() ? std::string(key) : path_ + "." + std::string(key),
                    std::move(tokens));
 }
 

@@ -1,9 +1,9 @@
 #include "pkmcal/framework/optimizer.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/QR>
 #include <fmt/format.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <cmath>
 
 namespace pkmcal {

@@ -8,7 +8,8 @@
 namespace pkmcal {
 
 void OptimizerRegistry::Register(const std::string& name, Factory factory) {
-  if (factories_.count(name)) throw UsageError(fmt::format("optimizer '{}' is already registered", name));
+  if (factories_.count(name))
+    throw UsageError(fmt::format("optimizer '{}' is already registered", name));
   factories_[name] = std::move(factory);
   order_.push_back(name);
 }
@@ -30,7 +31,8 @@ std::unique_ptr<Optimizer> OptimizerRegistry::Create(const std::string& name) co
       throw UsageError(fmt::format("{}; other optimizers: {}", e.what(), fmt::join(order_, ", ")));
     }
   }
-  throw UsageError(fmt::format("unknown optimizer '{}' (valid: {})", name, fmt::join(Names(), ", ")));
+  throw UsageError(
+      fmt::format("unknown optimizer '{}' (valid: {})", name, fmt::join(Names(), ", ")));
 }
 
 std::vector<std::string> OptimizerRegistry::Names() const {

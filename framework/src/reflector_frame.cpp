@@ -8,8 +8,7 @@
 namespace pkmcal {
 
 std::optional<Pose> FrameFromReflectors(const ReflectorTriangle& t, std::string* why) {
-  const Eigen::Vector3d e1 = t.second - t.first, e2 = t.third - t.second,
-                        e3 = t.first - t.third;
+  const Eigen::Vector3d e1 = t.second - t.first, e2 = t.third - t.second, e3 = t.first - t.third;
   const double shortest = std::min({e1.norm(), e2.norm(), e3.norm()});
   if (shortest < 1e-9) {
     if (why) *why = fmt::format("coincident reflector points (an edge of {:.3g} m)", shortest);

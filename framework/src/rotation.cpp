@@ -46,8 +46,8 @@ Eigen::Matrix3d RotationFromEulerUVW(double alpha, double beta, double gamma) {
   const double ca = std::cos(alpha), sa = std::sin(alpha);
   const double cb = std::cos(beta), sb = std::sin(beta);
   const double cg = std::cos(gamma), sg = std::sin(gamma);
-  Eigen::Matrix3d r;  // the seed's Eq. (4)
-  r << cb * cg, -cb * sg, sb,                                  //
+  Eigen::Matrix3d r;                                             // the seed's Eq. (4)
+  r << cb * cg, -cb * sg, sb,                                    //
       ca * sg + sa * sb * cg, ca * cg - sa * sb * sg, -sa * cb,  //
       sa * sg - ca * sb * cg, sa * cg + ca * sb * sg, ca * cb;
   return r;

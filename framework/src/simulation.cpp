@@ -43,8 +43,7 @@ ReflectorTriangle CanonicalTriangle(double radius) {
 }
 
 ReflectorLayout CoincidentReflectorLayout(double platform_radius, double base_radius) {
-  return {CanonicalTriangle(platform_radius), CanonicalTriangle(base_radius),
-          DefaultTrackerPose()};
+  return {CanonicalTriangle(platform_radius), CanonicalTriangle(base_radius), DefaultTrackerPose()};
 }
 
 ReflectorLayout OffsetReflectorLayout(double platform_radius, double base_radius, double height,
@@ -59,7 +58,8 @@ ReflectorLayout OffsetReflectorLayout(double platform_radius, double base_radius
   platform_offset.rotation =
       ExpRotation({random.Uniform(-2e-3, 2e-3), random.Uniform(-2e-3, 2e-3),
                    (random.Uniform() < 0.5 ? -1.0 : 1.0) * random.Uniform(8e-3, 12e-3)});
-  ReflectorTriangle platform = Transformed(platform_offset, CanonicalTriangle(0.9 * platform_radius));
+  ReflectorTriangle platform =
+      Transformed(platform_offset, CanonicalTriangle(0.9 * platform_radius));
   platform.first += jitter(1e-3);
   platform.second += jitter(1e-3);
   platform.third += jitter(1e-3);
@@ -116,9 +116,9 @@ SimulationResult SimulateMeasurements(const Mechanism& machine,
     }
     const Pose tool_in_tracker = layout.base_in_tracker * fk.pose;
     ReflectorPoints points{Transformed(tool_in_tracker, layout.platform_in_tool), base_points};
-    for (Eigen::Vector3d* p : {&points.platform.first, &points.platform.second,
-                               &points.platform.third, &points.base.first, &points.base.second,
-                               &points.base.third}) {
+    for (Eigen::Vector3d* p :
+         {&points.platform.first, &points.platform.second, &points.platform.third,
+          &points.base.first, &points.base.second, &points.base.third}) {
       for (int c = 0; c < 3; ++c) (*p)[c] += random.Gaussian(noise_sigma);
     }
     std::string why;
@@ -152,15 +152,17 @@ SimulatedExperiment SimulateExperiment(const Mechanism& model, const ExperimentO
   }
   const Mechanism& machine = perturbed ? *perturbed : model;
   const int actuators = model.num_actuators();
-  experiment.all = SimulateMeasurements(machine, InputGrid(actuators, options.levels, options.range),
-                                        experiment.layout, options.noise_sigma, random);
+  experiment.all =
+      SimulateMeasurements(machine, InputGrid(actuators, options.levels, options.range),
+                           experiment.layout, options.noise_sigma, random);
   experiment.skipped = experiment.all.skipped;
   experiment.truth = machine.ReExpressed(BaseReflectorFrame(experiment.layout),
                                          PlatformReflectorFrame(experiment.layout));
   experiment.identify.source = experiment.validate.source = "simulation";
   for (size_t row = 0; row < experiment.all.data.rows.size(); ++row) {
     const bool even = IsEvenGridCell(experiment.all.configuration[row], actuators, options.levels);
-    (even ? experiment.identify : experiment.validate).rows.push_back(experiment.all.data.rows[row]);
+    (even ? experiment.identify : experiment.validate)
+        .rows.push_back(experiment.all.data.rows[row]);
   }
   return experiment;
 }

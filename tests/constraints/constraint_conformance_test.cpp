@@ -2,9 +2,8 @@
 // EXPECT_CORRECT_FACTOR_JACOBIANS): analytic Jacobians against central finite differences of
 // Evaluate in ambient coordinates, null Jacobian pointers allowed in any combination, and the
 // declared sizes and roles consistent. Then closed-form residuals built by hand.
-#include <catch2/catch.hpp>
-
 #include <Eigen/Geometry>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -69,8 +68,8 @@ Evaluation Evaluate(const Constraint& constraint, const std::vector<Eigen::Vecto
   std::vector<double*> pointers(blocks.size(), nullptr);
   for (size_t k = 0; k < blocks.size() && !wanted.empty(); ++k) {
     if (!wanted[k]) continue;
-    result.jacobians[k] = RowMajor::Constant(m, blocks[k].size(),
-                                             std::numeric_limits<double>::quiet_NaN());
+    result.jacobians[k] =
+        RowMajor::Constant(m, blocks[k].size(), std::numeric_limits<double>::quiet_NaN());
     pointers[k] = result.jacobians[k].data();
   }
   constraint.Evaluate(values.data(), result.residuals.data(),
@@ -137,9 +136,9 @@ void CheckConstraint(const Constraint& constraint, const std::vector<Eigen::Vect
       std::vector<Eigen::VectorXd> up = blocks, down = blocks;
       up[k][j] += h;
       down[k][j] -= h;
-      numeric.col(j) = (Evaluate(constraint, up, {}).residuals -
-                        Evaluate(constraint, down, {}).residuals) /
-                       (2.0 * h);
+      numeric.col(j) =
+          (Evaluate(constraint, up, {}).residuals - Evaluate(constraint, down, {}).residuals) /
+          (2.0 * h);
     }
     const double scale = std::max(1.0, full.jacobians[k].lpNorm<Eigen::Infinity>());
     INFO("block " << roles[k] << ": analytic =\n"
@@ -171,8 +170,7 @@ TEST_CASE("PointOnPlane: analytic Jacobians match finite differences", "[constra
   }
 }
 
-TEST_CASE("PointOnSlidingSphere: analytic Jacobians match finite differences",
-          "[constraints]") {
+TEST_CASE("PointOnSlidingSphere: analytic Jacobians match finite differences", "[constraints]") {
   RandomStream random(102);
   for (int trial = 0; trial < 25; ++trial) {
     INFO("trial " << trial);
@@ -196,8 +194,7 @@ TEST_CASE("PointOnSlidingSphere: analytic Jacobians match finite differences",
   }
 }
 
-TEST_CASE("PointOnGrowingSphere: analytic Jacobians match finite differences",
-          "[constraints]") {
+TEST_CASE("PointOnGrowingSphere: analytic Jacobians match finite differences", "[constraints]") {
   RandomStream random(103);
   for (int trial = 0; trial < 25; ++trial) {
     INFO("trial " << trial);
@@ -228,11 +225,10 @@ TEST_CASE("PlanarPointOnSlidingCircle: analytic Jacobians match finite differenc
   };
   for (int trial = 0; trial < 25; ++trial) {
     INFO("trial " << trial);
-    const std::vector<Eigen::VectorXd> blocks = {
-        Eigen::VectorXd(random_point()), Scalar(random.Uniform(-M_PI, M_PI)),
-        Scalar(random.Uniform(0.2, 0.8))};
-    CheckConstraint(PlanarPointOnSlidingCircle(random_point(), random.Uniform(-0.1, 0.1)),
-                    blocks);
+    const std::vector<Eigen::VectorXd> blocks = {Eigen::VectorXd(random_point()),
+                                                 Scalar(random.Uniform(-M_PI, M_PI)),
+                                                 Scalar(random.Uniform(0.2, 0.8))};
+    CheckConstraint(PlanarPointOnSlidingCircle(random_point(), random.Uniform(-0.1, 0.1)), blocks);
     std::vector<Eigen::Vector2d> points;
     std::vector<double> inputs;
     for (int k = 0; k < 5; ++k) {
@@ -319,8 +315,7 @@ TEST_CASE("PointOnPlane: the residual is the signed distance of R s + p from the
     const Eigen::Vector3d n = RandomUnitVector(random);
     const Eigen::Vector3d c0 = RandomVector(random, 1.0);
     const double t = random.Uniform(-0.1, 0.1);
-    const Eigen::Vector3d target =
-        c0 + t * n + random.Uniform(-0.5, 0.5) * Orthogonal(random, n);
+    const Eigen::Vector3d target = c0 + t * n + random.Uniform(-0.5, 0.5) * Orthogonal(random, n);
     const PlacedPoint placed = PlacePoint(random, target);
     const PointOnPlane constraint(placed.pose);
     const double r = EvaluateScalar(constraint, {n, Scalar(n.dot(c0)), placed.s});
@@ -345,8 +340,7 @@ TEST_CASE("PointOnSlidingSphere: zero residual at distance l from Q + q qhat", "
       const double t = random.Uniform(-0.05, 0.05);
       const PlacedPoint placed = PlacePoint(random, centre + (l + t) * direction);
       const PointOnSlidingSphere constraint(placed.pose, q);
-      CHECK(EvaluateScalar(constraint, {placed.s, Q, qhat, Scalar(l)}) ==
-            Approx(t).margin(1e-14));
+      CHECK(EvaluateScalar(constraint, {placed.s, Q, qhat, Scalar(l)}) == Approx(t).margin(1e-14));
     }
   }
 }
@@ -359,8 +353,7 @@ TEST_CASE("PointOnGrowingSphere: zero residual at distance L + q from A", "[cons
     const Eigen::Vector3d direction = RandomUnitVector(random);
     const double t = random.Uniform(-0.05, 0.05);
     const PlacedPoint on = PlacePoint(random, A + (L + q) * direction);
-    CHECK(std::abs(EvaluateScalar(PointOnGrowingSphere(on.pose, q), {on.s, A, Scalar(L)})) <
-          1e-14);
+    CHECK(std::abs(EvaluateScalar(PointOnGrowingSphere(on.pose, q), {on.s, A, Scalar(L)})) < 1e-14);
     const PlacedPoint off = PlacePoint(random, A + (L + q + t) * direction);
     CHECK(EvaluateScalar(PointOnGrowingSphere(off.pose, q), {off.s, A, Scalar(L)}) ==
           Approx(t).margin(1e-14));
@@ -374,8 +367,8 @@ TEST_CASE("PlanarPointOnSlidingCircle agrees with PointOnSlidingSphere in the z 
     INFO("trial " << trial);
     // Everything in z = 0: a pose turning about z, a tool point with z = 0.
     Pose pose;
-    pose.rotation = Eigen::AngleAxisd(random.Uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ())
-                        .toRotationMatrix();
+    pose.rotation =
+        Eigen::AngleAxisd(random.Uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ()).toRotationMatrix();
     pose.position = Eigen::Vector3d(random.Uniform(-0.3, 0.3), random.Uniform(-0.3, 0.3), 0.0);
     const Eigen::Vector3d s(random.Uniform(-0.2, 0.2), random.Uniform(-0.2, 0.2), 0.0);
     const Eigen::Vector2d r_Q(random.Uniform(-0.5, 0.5), random.Uniform(-0.5, 0.5));
@@ -431,8 +424,7 @@ TEST_CASE("PlanarPointOnGrowingCircle: analytic Jacobians match finite differenc
     INFO("trial " << trial);
     const std::vector<Eigen::VectorXd> blocks = {Eigen::VectorXd(random_point()),
                                                  Scalar(random.Uniform(0.2, 0.8))};
-    CheckConstraint(PlanarPointOnGrowingCircle(random_point(), random.Uniform(-0.1, 0.1)),
-                    blocks);
+    CheckConstraint(PlanarPointOnGrowingCircle(random_point(), random.Uniform(-0.1, 0.1)), blocks);
     std::vector<Eigen::Vector2d> points;
     std::vector<double> inputs;
     for (int k = 0; k < 5; ++k) {
@@ -452,8 +444,7 @@ TEST_CASE("PlanarPointOnGrowingCircle: analytic Jacobians match finite differenc
   CHECK_THROWS(PlanarPointOnGrowingCircle(std::vector<Eigen::Vector2d>(3), two_inputs));
 }
 
-TEST_CASE("PlanarPointOnGrowingCircle: zero residual at distance L + q from r_A",
-          "[constraints]") {
+TEST_CASE("PlanarPointOnGrowingCircle: zero residual at distance L + q from r_A", "[constraints]") {
   RandomStream random(205);
   for (int trial = 0; trial < 50; ++trial) {
     const Eigen::Vector2d r_A(random.Uniform(-0.5, 0.5), random.Uniform(-0.5, 0.5));
@@ -474,8 +465,8 @@ TEST_CASE("PlanarPointOnGrowingCircle agrees with PointOnGrowingSphere in the z 
   for (int trial = 0; trial < 50; ++trial) {
     INFO("trial " << trial);
     Pose pose;
-    pose.rotation = Eigen::AngleAxisd(random.Uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ())
-                        .toRotationMatrix();
+    pose.rotation =
+        Eigen::AngleAxisd(random.Uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ()).toRotationMatrix();
     pose.position = Eigen::Vector3d(random.Uniform(-0.3, 0.3), random.Uniform(-0.3, 0.3), 0.0);
     const Eigen::Vector3d s(random.Uniform(-0.2, 0.2), random.Uniform(-0.2, 0.2), 0.0);
     const Eigen::Vector2d r_A(random.Uniform(-0.5, 0.5), random.Uniform(-0.5, 0.5));

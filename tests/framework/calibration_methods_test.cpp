@@ -1,6 +1,7 @@
+#include "pkmcal/framework/calibration_methods.h"
+
 #include <catch2/catch.hpp>
 
-#include "pkmcal/framework/calibration_methods.h"
 #include "pkmcal/framework/least_squares_problem.h"
 #include "pkmcal/framework/pose_error.h"
 #include "pkmcal/framework/simulation.h"
@@ -75,8 +76,10 @@ TEST_CASE("Full-pose and closure residuals: analytic Jacobians match finite diff
   }
 }
 
-TEST_CASE("Methods: all four reach the noise floor; two-step+refine matches full-pose within 5 "
-          "percent", "[methods]") {
+TEST_CASE(
+    "Methods: all four reach the noise floor; two-step+refine matches full-pose within 5 "
+    "percent",
+    "[methods]") {
   const SimulatedExperiment experiment = Experiment(5e-6);
   const auto data = std::make_shared<MeasurementSet>(experiment.identify);
   const ValidationReport floor = ValidateModel(*experiment.truth, experiment.validate);
@@ -84,8 +87,8 @@ TEST_CASE("Methods: all four reach the noise floor; two-step+refine matches full
   const GaussNewtonOptimizer gn;
   std::map<std::string, ValidationReport> reports;
   for (const std::string& method : CalibrationMethodNames()) {
-    const MethodResult result =
-        RunCalibrationMethod(method, Nominal(), data, method == "full-pose" ? static_cast<const Optimizer&>(lm) : gn);
+    const MethodResult result = RunCalibrationMethod(
+        method, Nominal(), data, method == "full-pose" ? static_cast<const Optimizer&>(lm) : gn);
     CAPTURE(method, result.status);
     CHECK(result.converged);
     CHECK(result.iterations > 0);
@@ -121,7 +124,9 @@ TEST_CASE("Methods benchmark on the seed's experiment", "[!benchmark]") {
   const prs3::Prs3Mechanism nominal = Nominal();
   const GaussNewtonOptimizer gn;
   const LevenbergMarquardtOptimizer lm;
-  BENCHMARK("two-step, Gauss-Newton") { return RunCalibrationMethod("two-step", nominal, data, gn).iterations; };
+  BENCHMARK("two-step, Gauss-Newton") {
+    return RunCalibrationMethod("two-step", nominal, data, gn).iterations;
+  };
   BENCHMARK("two-step+refine, Gauss-Newton") {
     return RunCalibrationMethod("two-step+refine", nominal, data, gn).iterations;
   };

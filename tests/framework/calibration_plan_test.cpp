@@ -2,17 +2,17 @@
 // dependencies first; RunPlan chains stages (a stage's output is the next one's data) and
 // refuses sub-problems whose data do not determine their parameters. Expected values come from
 // closed-form least squares (means and normal equations by hand).
-#include <catch2/catch.hpp>
+#include "pkmcal/framework/calibration_plan.h"
 
 #include <algorithm>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "pkmcal/constraints/point_on_plane.h"
-#include "pkmcal/framework/calibration_plan.h"
 #include "pkmcal/framework/least_squares_problem.h"
 #include "pkmcal/framework/optimizer.h"
 #include "pkmcal/framework/parameter_block.h"
@@ -106,8 +106,7 @@ TEST_CASE("CalibrationPlan: a stage depending on itself is refused naming it", "
   RequirePlanError(plan, {"narcissus"});
 }
 
-TEST_CASE("CalibrationPlan: a dependency on an unknown stage is refused naming both",
-          "[plan]") {
+TEST_CASE("CalibrationPlan: a dependency on an unknown stage is refused naming both", "[plan]") {
   CalibrationPlan plan;
   plan.AddStage(MakeStage("fine"));
   plan.AddStage(MakeStage("dependent", {"fine", "nonexistent-stage"}));
@@ -234,7 +233,8 @@ Stage OffsetStage(const LineData& data) {
     part.blocks->AddScalar("b", 0.0);
     part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
     for (size_t i = 0; i < data.x.size(); ++i) {
-      part.problem->AddTerm(std::make_shared<LineRow>(data.x[i], data.y[i]), BlockNames{"slope", "b"});
+      part.problem->AddTerm(std::make_shared<LineRow>(data.x[i], data.y[i]),
+                            BlockNames{"slope", "b"});
     }
     part.problem->SetFree("b");
     part.write_back = [](const ParameterStore& solved, ParameterStore& out) {
@@ -263,7 +263,8 @@ Stage RefitStage(const LineData& data) {
     part.blocks->AddScalar("zero", 0.0);
     part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
     for (size_t i = 0; i < data.x.size(); ++i) {
-      part.problem->AddTerm(std::make_shared<LineRow>(data.x[i], data.y[i] - b), BlockNames{"a2", "zero"});
+      part.problem->AddTerm(std::make_shared<LineRow>(data.x[i], data.y[i] - b),
+                            BlockNames{"a2", "zero"});
     }
     part.problem->SetFree("a2");
     part.write_back = [](const ParameterStore& solved, ParameterStore& out) {
@@ -416,8 +417,7 @@ TEST_CASE("RunPlan: data that do not determine a parameter throw DegenerateDataE
   }
 }
 
-TEST_CASE("RunPlan: a plan that cannot run throws PlanError before building anything",
-          "[plan]") {
+TEST_CASE("RunPlan: a plan that cannot run throws PlanError before building anything", "[plan]") {
   CalibrationPlan plan;
   plan.AddStage(MakeStage("alpha-stage", {"beta-stage"}));
   plan.AddStage(MakeStage("beta-stage", {"alpha-stage"}));

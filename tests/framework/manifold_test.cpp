@@ -2,17 +2,17 @@
 // Ceres' manifold_test_utils.h), on random points from fixed seeds. The expected values are
 // the axioms themselves (round trips), the geometric definition of each manifold (unit norm,
 // orthonormal rotation, in-plane point) and central finite differences of Plus.
-#include <catch2/catch.hpp>
+#include "pkmcal/framework/manifold.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "pkmcal/framework/manifold.h"
 #include "pkmcal/framework/random_stream.h"
 
 using namespace pkmcal;
@@ -68,21 +68,21 @@ std::vector<ManifoldCase> AllManifolds(RandomStream& setup) {
   std::vector<ManifoldCase> cases;
 
   for (int size : {1, 2, 3, 6}) {
-    cases.push_back(
-        {"euclidean R" + std::to_string(size), std::make_shared<EuclideanManifold>(size),
-         [size](RandomStream& r) {
-           Eigen::VectorXd x(size);
-           for (int k = 0; k < size; ++k) x[k] = r.Uniform(-2.0, 2.0);
-           return x;
-         },
-         [size](RandomStream& r, const Eigen::VectorXd& x) {
-           Eigen::VectorXd y = x;
-           for (int k = 0; k < size; ++k) y[k] += r.Uniform(-0.05, 0.05);
-           return y;
-         },
-         [](const Eigen::VectorXd&, const Eigen::VectorXd& y) {
-           return y.allFinite() ? 0.0 : 1.0;
-         }});
+    cases.push_back({"euclidean R" + std::to_string(size),
+                     std::make_shared<EuclideanManifold>(size),
+                     [size](RandomStream& r) {
+                       Eigen::VectorXd x(size);
+                       for (int k = 0; k < size; ++k) x[k] = r.Uniform(-2.0, 2.0);
+                       return x;
+                     },
+                     [size](RandomStream& r, const Eigen::VectorXd& x) {
+                       Eigen::VectorXd y = x;
+                       for (int k = 0; k < size; ++k) y[k] += r.Uniform(-0.05, 0.05);
+                       return y;
+                     },
+                     [](const Eigen::VectorXd&, const Eigen::VectorXd& y) {
+                       return y.allFinite() ? 0.0 : 1.0;
+                     }});
   }
 
   cases.push_back(
@@ -98,16 +98,15 @@ std::vector<ManifoldCase> AllManifolds(RandomStream& setup) {
          return 0.0;
        }});
 
-  cases.push_back({"unit vector (S2)", std::make_shared<UnitVectorManifold>(),
-                   [](RandomStream& r) { return Eigen::VectorXd(RandomUnitVector(r)); },
-                   [](RandomStream& r, const Eigen::VectorXd& x) {
-                     Eigen::Vector3d y = Eigen::Vector3d(x);
-                     for (int k = 0; k < 3; ++k) y[k] += r.Uniform(-0.05, 0.05);
-                     return Eigen::VectorXd(y.normalized());
-                   },
-                   [](const Eigen::VectorXd&, const Eigen::VectorXd& y) {
-                     return std::abs(y.norm() - 1.0);
-                   }});
+  cases.push_back(
+      {"unit vector (S2)", std::make_shared<UnitVectorManifold>(),
+       [](RandomStream& r) { return Eigen::VectorXd(RandomUnitVector(r)); },
+       [](RandomStream& r, const Eigen::VectorXd& x) {
+         Eigen::Vector3d y = Eigen::Vector3d(x);
+         for (int k = 0; k < 3; ++k) y[k] += r.Uniform(-0.05, 0.05);
+         return Eigen::VectorXd(y.normalized());
+       },
+       [](const Eigen::VectorXd&, const Eigen::VectorXd& y) { return std::abs(y.norm() - 1.0); }});
 
   cases.push_back(
       {"rotation (SO3)", std::make_shared<RotationManifold>(),
@@ -150,22 +149,21 @@ std::vector<ManifoldCase> AllManifolds(RandomStream& setup) {
   for (int k = 0; k < 3; ++k) {
     const Eigen::Vector3d normal = RandomUnitVector(setup);
     const double scale = setup.Uniform(0.5, 3.0);
-    cases.push_back(
-        {"point in a plane " + std::to_string(k + 1),
-         std::make_shared<PointInPlaneManifold>(scale * normal),
-         [](RandomStream& r) {
-           return Eigen::VectorXd(
-               Eigen::Vector3d(r.Uniform(-2, 2), r.Uniform(-2, 2), r.Uniform(-2, 2)));
-         },
-         [normal](RandomStream& r, const Eigen::VectorXd& x) {
-           Eigen::Vector3d v(r.Uniform(-0.05, 0.05), r.Uniform(-0.05, 0.05),
-                             r.Uniform(-0.05, 0.05));
-           v -= v.dot(normal) * normal;
-           return Eigen::VectorXd(Eigen::Vector3d(x) + v);
-         },
-         [normal](const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
-           return std::abs(normal.dot(Eigen::Vector3d(y - x)));
-         }});
+    cases.push_back({"point in a plane " + std::to_string(k + 1),
+                     std::make_shared<PointInPlaneManifold>(scale * normal),
+                     [](RandomStream& r) {
+                       return Eigen::VectorXd(
+                           Eigen::Vector3d(r.Uniform(-2, 2), r.Uniform(-2, 2), r.Uniform(-2, 2)));
+                     },
+                     [normal](RandomStream& r, const Eigen::VectorXd& x) {
+                       Eigen::Vector3d v(r.Uniform(-0.05, 0.05), r.Uniform(-0.05, 0.05),
+                                         r.Uniform(-0.05, 0.05));
+                       v -= v.dot(normal) * normal;
+                       return Eigen::VectorXd(Eigen::Vector3d(x) + v);
+                     },
+                     [normal](const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+                       return std::abs(normal.dot(Eigen::Vector3d(y - x)));
+                     }});
   }
   return cases;
 }

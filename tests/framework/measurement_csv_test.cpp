@@ -1,10 +1,11 @@
-#include <catch2/catch.hpp>
+#include "pkmcal/framework/measurement_csv.h"
+
 #include <fmt/format.h>
 
+#include <catch2/catch.hpp>
 #include <string>
 
 #include "pkmcal/framework/error.h"
-#include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/rotation.h"
 
 using namespace pkmcal;
@@ -75,16 +76,27 @@ TEST_CASE("Measurement CSV: write then read gives the same rows") {
 TEST_CASE("Measurement CSV: each refused input names file, line and column") {
   CHECK(ErrorOf(Lines({kHeader, "a,0.1,abc,0.3,0.01,0.02,0.8,1,0,0,0"})) ==
         "m.csv:2:7: column 'q2': 'abc' is not a number");
-  CHECK(ErrorOf(Lines({kHeader, "a,0.1,,0.3,0.01,0.02,0.8,1,0,0,0"})).rfind("m.csv:2:7: column 'q2': empty", 0) == 0);
-  CHECK(ErrorOf(Lines({kHeader, "a,0.1,nan,0.3,0.01,0.02,0.8,1,0,0,0"})).find("non-finite") != std::string::npos);
-  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,inf,0.01,0.02,0.8,1,0,0,0"})).rfind("m.csv:2:11:", 0) == 0);
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,,0.3,0.01,0.02,0.8,1,0,0,0"}))
+            .rfind("m.csv:2:7: column 'q2': empty", 0) == 0);
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,nan,0.3,0.01,0.02,0.8,1,0,0,0"})).find("non-finite") !=
+        std::string::npos);
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,inf,0.01,0.02,0.8,1,0,0,0"})).rfind("m.csv:2:11:", 0) ==
+        0);
   CHECK(ErrorOf(Lines({kHeader, kRow, "a,0.1,0.2"})).rfind("m.csv:3:", 0) == 0);
-  CHECK(ErrorOf(Lines({kHeader, kRow, "a,0.1,0.2"})).find("expected 11 fields") != std::string::npos);
-  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0,7"})).rfind("m.csv:2:37:", 0) == 0);
-  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1.1,0,0,0"})).find("bad quaternion") != std::string::npos);
-  CHECK(ErrorOf(Lines({"id,q1,q2,x,y,z,qw,qx,qy,qz", kRow})).find("missing column 'q3'") != std::string::npos);
-  CHECK(ErrorOf("id,q1,q2,q3,q4,x,y,z,qw,qx,qy,qz\n").rfind("m.csv:1:13: unknown column 'q4'", 0) == 0);
-  CHECK(ErrorOf("id,q1,q2,q3,x,x,y,z,qw,qx,qy,qz\n").rfind("m.csv:1:15: duplicated column 'x'", 0) == 0);
+  CHECK(ErrorOf(Lines({kHeader, kRow, "a,0.1,0.2"})).find("expected 11 fields") !=
+        std::string::npos);
+  CHECK(
+      ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0,7"})).rfind("m.csv:2:37:", 0) ==
+      0);
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1.1,0,0,0"})).find("bad quaternion") !=
+        std::string::npos);
+  CHECK(ErrorOf(Lines({"id,q1,q2,x,y,z,qw,qx,qy,qz", kRow})).find("missing column 'q3'") !=
+        std::string::npos);
+  CHECK(ErrorOf("id,q1,q2,q3,q4,x,y,z,qw,qx,qy,qz\n").rfind("m.csv:1:13: unknown column 'q4'", 0) ==
+        0);
+  CHECK(
+      ErrorOf("id,q1,q2,q3,x,x,y,z,qw,qx,qy,qz\n").rfind("m.csv:1:15: duplicated column 'x'", 0) ==
+      0);
   CHECK(ErrorOf("id,q1,q2,q3\n").find("no pose columns") != std::string::npos);
   CHECK(ErrorOf("id,q1,q2,q3,x,y,z,qw,qx,qy,qz,m1x\n").find("both") != std::string::npos);
   CHECK(ErrorOf(Lines({kHeader})) == "m.csv: no data rows after the header");
@@ -110,8 +122,8 @@ TEST_CASE("Measurement CSV: points form builds frames by Eqs. (22)-(23)") {
             .norm() < 1e-15);
   // Coincident platform points: refused at the m1x column of that line.
   std::snprintf(row, sizeof row,
-                "0,0,0,0,1,0.8,0,1,0.8,%.17g,%.17g,0.8,1,0,0,%.17g,%.17g,0,%.17g,%.17g,0\n",
-                s, c, c, s, c, -s);
+                "0,0,0,0,1,0.8,0,1,0.8,%.17g,%.17g,0.8,1,0,0,%.17g,%.17g,0,%.17g,%.17g,0\n", s, c,
+                c, s, c, -s);
   try {
     ParseMeasurementCsv(std::string(header).append(row), "p.csv", 3);
     FAIL("a degenerate triangle was accepted");

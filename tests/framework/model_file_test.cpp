@@ -1,9 +1,10 @@
+#include "pkmcal/framework/model_file.h"
+
 #include <catch2/catch.hpp>
 #include <string>
 
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/forward_kinematics.h"
-#include "pkmcal/framework/model_file.h"
 #include "pkmcal/mechanisms/builtin_mechanisms.h"
 #include "support/test_machines.h"
 
@@ -65,8 +66,8 @@ TEST_CASE("Model file: errors name the file, line, column and path") {
       [] {
         MechanismRegistry registry;
         RegisterBuiltinMechanisms(registry);
-        CreateMechanism(registry, ModelFile::Parse(R"({"mechanism": "9-XYZ", "nominal": {}})",
-                                                   "m.json"));
+        CreateMechanism(registry,
+                        ModelFile::Parse(R"({"mechanism": "9-XYZ", "nominal": {}})", "m.json"));
       }(),
       UsageError);
   std::string two_limbs = std::string(kNominal);
@@ -76,9 +77,10 @@ TEST_CASE("Model file: errors name the file, line, column and path") {
   std::string bad_normal = std::string(kNominal);
   const std::string limb =
       R"({"n": [0, 1, 0], "d": 0, "s": [0.2, 0, 0], "Q": [0.314, 0, 0.3], "qhat": [0, 0, 1], "l": 0.514})";
-  bad_normal.insert(bad_normal.rfind('}'),
-                    ", \"identified\": {\"limbs\": [" + limb + ", " + limb +
-                        R"(, {"n": [0, 2, 0], "d": 0, "s": [0.2, 0, 0], "Q": [0.314, 0, 0.3], "qhat": [0, 0, 1], "l": 0.514}]})");
+  bad_normal.insert(
+      bad_normal.rfind('}'),
+      ", \"identified\": {\"limbs\": [" + limb + ", " + limb +
+          R"(, {"n": [0, 2, 0], "d": 0, "s": [0.2, 0, 0], "Q": [0.314, 0, 0.3], "qhat": [0, 0, 1], "l": 0.514}]})");
   CHECK(ErrorOf(bad_normal).find("identified.limbs[3].n: must be a unit vector, has norm 2") !=
         std::string::npos);
 }

@@ -2,10 +2,9 @@
 // lists, native and NLopt alike, solves the same problems. Exact-data problems have their
 // answer by construction; the noisy one is checked against the Gauss-Newton cost, and the
 // Gauss-Newton point itself against a finite-difference gradient of a cost written by hand.
-#include <catch2/catch.hpp>
-
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -70,8 +69,8 @@ Fixture PlaneFit() {
     const Eigen::Vector3d point =
         kPlaneOffset * kPlaneNormal + random.Uniform(-0.2, 0.2) * u + random.Uniform(-0.2, 0.2) * v;
     Pose pose;
-    pose.rotation = Eigen::AngleAxisd(random.Uniform(0.0, 0.5), RandomUnitVector(random))
-                        .toRotationMatrix();
+    pose.rotation =
+        Eigen::AngleAxisd(random.Uniform(0.0, 0.5), RandomUnitVector(random)).toRotationMatrix();
     pose.position = point - pose.rotation * s;
     f.problem->AddTerm(std::make_shared<PointOnPlane>(pose), BlockNames{"n", "d", "s"});
   }
@@ -104,7 +103,8 @@ Fixture CircleFit(const std::vector<Eigen::Vector2d>& points) {
   f.store->AddScalar("rho", kRadius - 0.06);
   f.problem = std::make_unique<LeastSquaresProblem>(f.store.get());
   for (const Eigen::Vector2d& p : points) {
-    f.problem->AddTerm(std::make_shared<PlanarPointOnSlidingCircle>(p, 0.0), BlockNames{"c", "phi", "rho"});
+    f.problem->AddTerm(std::make_shared<PlanarPointOnSlidingCircle>(p, 0.0),
+                       BlockNames{"c", "phi", "rho"});
   }
   f.problem->SetFree("c");
   f.problem->SetFree("rho");
@@ -142,8 +142,8 @@ Fixture LegFit() {
         Eigen::Vector3d(random.Uniform(-1.5, 1.5), random.Uniform(-1.5, 1.5), 1.0).normalized();
     const Eigen::Vector3d point = kAnchor + (kLength + q) * direction;
     Pose pose;
-    pose.rotation = Eigen::AngleAxisd(random.Uniform(0.0, 0.4), RandomUnitVector(random))
-                        .toRotationMatrix();
+    pose.rotation =
+        Eigen::AngleAxisd(random.Uniform(0.0, 0.4), RandomUnitVector(random)).toRotationMatrix();
     pose.position = point - pose.rotation * s;
     f.problem->AddTerm(std::make_shared<PointOnGrowingSphere>(pose, q), BlockNames{"s", "A", "L"});
   }
@@ -179,8 +179,8 @@ SolverSummary SolveAndCheck(const OptimizerRegistry& registry, const std::string
   const SolverOptions options = Options();
   SolverSummary summary;
   REQUIRE_NOTHROW(summary = optimizer->Solve(problem, options));
-  INFO("termination " << summary.TerminationText() << ", " << summary.iterations
-                      << " iterations, " << summary.evaluations << " evaluations");
+  INFO("termination " << summary.TerminationText() << ", " << summary.iterations << " iterations, "
+                      << summary.evaluations << " evaluations");
   CHECK(summary.optimizer == name);
   CHECK(summary.converged());
   CHECK(summary.TerminationText() == "converged");
@@ -220,8 +220,7 @@ TEST_CASE("Optimizers: the registry lists the native optimizers and every name c
   }
 }
 
-TEST_CASE("Optimizers: an unknown name throws UsageError listing the valid ones",
-          "[optimizer]") {
+TEST_CASE("Optimizers: an unknown name throws UsageError listing the valid ones", "[optimizer]") {
   const OptimizerRegistry registry = MakeRegistry();
   try {
     (void)registry.Create("no-such-optimizer");
@@ -309,8 +308,7 @@ TEST_CASE("Optimizers: with seeded noise every optimizer reaches the Gauss-Newto
   // Its cost is a minimum: no nearby point does better.
   RandomStream random(404);
   for (int k = 0; k < 20; ++k) {
-    const Eigen::Vector3d step(random.Gaussian(1e-4), random.Gaussian(1e-4),
-                               random.Gaussian(1e-4));
+    const Eigen::Vector3d step(random.Gaussian(1e-4), random.Gaussian(1e-4), random.Gaussian(1e-4));
     CHECK(CircleCost(points, x_gn + step) >= cost_gn);
   }
   // And it is near the truth (the noise is 2 mm).
@@ -330,8 +328,7 @@ TEST_CASE("Optimizers: with seeded noise every optimizer reaches the Gauss-Newto
   }
 }
 
-TEST_CASE("Optimizers: a problem without free parameters is refused with a reason",
-          "[optimizer]") {
+TEST_CASE("Optimizers: a problem without free parameters is refused with a reason", "[optimizer]") {
   const OptimizerRegistry registry = MakeRegistry();
   for (const std::string& name : registry.Names()) {
     INFO("optimizer " << name);
@@ -341,7 +338,8 @@ TEST_CASE("Optimizers: a problem without free parameters is refused with a reaso
     fixed_store.AddScalar("rho", kRadius);
     LeastSquaresProblem fixed(&fixed_store);
     for (const Eigen::Vector2d& p : CirclePoints(0.0)) {
-      fixed.AddTerm(std::make_shared<PlanarPointOnSlidingCircle>(p, 0.0), BlockNames{"c", "phi", "rho"});
+      fixed.AddTerm(std::make_shared<PlanarPointOnSlidingCircle>(p, 0.0),
+                    BlockNames{"c", "phi", "rho"});
     }
     const std::unique_ptr<Optimizer> optimizer = registry.Create(name);
     std::string why;

@@ -1,6 +1,7 @@
+#include "pkmcal/framework/reflector_frame.h"
+
 #include <catch2/catch.hpp>
 
-#include "pkmcal/framework/reflector_frame.h"
 #include "pkmcal/framework/rotation.h"
 #include "pkmcal/framework/simulation.h"
 

@@ -1,9 +1,10 @@
+#include "pkmcal/framework/rotation.h"
+
 #include <catch2/catch.hpp>
 #include <cmath>
 
 #include "pkmcal/framework/pose.h"
 #include "pkmcal/framework/random_stream.h"
-#include "pkmcal/framework/rotation.h"
 
 using namespace pkmcal;
 
@@ -39,9 +40,8 @@ TEST_CASE("Quaternions: Hamilton, scalar first, rotating {T} into {S}") {
   // Written with w >= 0, and round trip.
   RandomStream random(13);
   for (int k = 0; k < 100; ++k) {
-    const Eigen::Matrix3d Rk = RotationFromEulerUVW(random.Uniform(-3, 3),
-                                                    random.Uniform(-1.5, 1.5),
-                                                    random.Uniform(-3, 3));
+    const Eigen::Matrix3d Rk = RotationFromEulerUVW(
+        random.Uniform(-3, 3), random.Uniform(-1.5, 1.5), random.Uniform(-3, 3));
     const Eigen::Vector4d q = QuaternionFromRotation(Rk);
     CHECK(q[0] >= 0.0);
     CHECK(std::abs(q.norm() - 1.0) < 1e-15);

@@ -1,11 +1,11 @@
-#include <catch2/catch.hpp>
+#include "pkmcal/framework/thread_pool.h"
 
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <stdexcept>
 
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/simulation.h"
-#include "pkmcal/framework/thread_pool.h"
 #include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
 #include "support/test_machines.h"
 

@@ -135,8 +135,8 @@ TEST_CASE("Mechanisms: parameters, model files and re-expression describe the sa
     ModelWriter nominal, identified;
     registry.Find(m.mechanism->name()).write_default_nominal(nominal);
     m.mechanism->WriteIdentified(identified);
-    const ModelFile file =
-        ModelFile::Create(m.mechanism->name(), std::move(nominal)).WithIdentified(std::move(identified));
+    const ModelFile file = ModelFile::Create(m.mechanism->name(), std::move(nominal))
+                               .WithIdentified(std::move(identified));
     const std::unique_ptr<Mechanism> from_file =
         CreateMechanism(registry, ModelFile::Parse(file.Format(), "written.json"));
     Pose base, tool;

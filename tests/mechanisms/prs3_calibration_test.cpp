@@ -1,10 +1,11 @@
+#include "pkmcal/mechanisms/prs3/prs3_calibration.h"
+
 #include <catch2/catch.hpp>
 
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/framework/pose_error.h"
 #include "pkmcal/framework/simulation.h"
-#include "pkmcal/mechanisms/prs3/prs3_calibration.h"
 #include "pkmcal/plugins/nlopt_optimizer.h"
 #include "support/test_machines.h"
 
@@ -46,8 +47,10 @@ TEST_CASE("3-PRS two-step: noise-free data reproduce every pose to 1e-9 m", "[ca
   CHECK(report.orientation->max <= 1e-9);
 }
 
-TEST_CASE("3-PRS two-step with 5 um noise: at most 5 Gauss-Newton iterations, validation at "
-          "the noise floor", "[calibration]") {
+TEST_CASE(
+    "3-PRS two-step with 5 um noise: at most 5 Gauss-Newton iterations, validation at "
+    "the noise floor",
+    "[calibration]") {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const SimulatedExperiment experiment = Experiment(seed, 5e-6);
     const Calibration calibration = Run(experiment, GaussNewtonOptimizer());

@@ -26,11 +26,10 @@ TEST_CASE("3-PRS FK reproduces the contract's reference poses (independent imple
     Eigen::Vector3d q, p;
     Eigen::Vector4d quaternion;
   };
-  const Reference references[] = {
-      {{0, 0, 0}, {0, 0, 0.801198563446}, {1, 0, 0, 0}},
-      {{0.075, -0.075, 0.015},
-       {-0.002021222904, -0.010432653436, 0.803422397918},
-       {0.973070794591, -0.146675005014, -0.177819210484, 0}}};
+  const Reference references[] = {{{0, 0, 0}, {0, 0, 0.801198563446}, {1, 0, 0, 0}},
+                                  {{0.075, -0.075, 0.015},
+                                   {-0.002021222904, -0.010432653436, 0.803422397918},
+                                   {0.973070794591, -0.146675005014, -0.177819210484, 0}}};
   for (const Reference& r : references) {
     const ForwardKinematicsResult fk = SolveForwardKinematics(machine, r.q);
     REQUIRE(fk.converged());
@@ -64,7 +63,8 @@ TEST_CASE("3-PRS FK(IK(alpha, beta, z)) reproduces the pose over a workspace gri
       for (double beta = -0.45; beta <= 0.451; beta += 0.15) {
         for (double z = 0.76; z <= 0.841; z += 0.02) {
           std::string why;
-          const std::optional<Pose> pose = machine.CompletePose(Eigen::Vector3d(alpha, beta, z), &why);
+          const std::optional<Pose> pose =
+              machine.CompletePose(Eigen::Vector3d(alpha, beta, z), &why);
           REQUIRE(pose);
           const InverseKinematicsResult ik = machine.InverseKinematics(*pose);
           REQUIRE(ik.ok);
@@ -90,7 +90,8 @@ TEST_CASE("3-PRS closed-form nominal IK (Eqs. 5-7) equals the identified-form IK
   for (double alpha = -0.5; alpha <= 0.501; alpha += 0.1) {
     for (double beta = -0.5; beta <= 0.501; beta += 0.1) {
       for (double z = 0.74; z <= 0.861; z += 0.03) {
-        const NominalInverseKinematicsResult closed = NominalInverseKinematics(design, alpha, beta, z);
+        const NominalInverseKinematicsResult closed =
+            NominalInverseKinematics(design, alpha, beta, z);
         REQUIRE(closed.ok);
         std::string why;
         const std::optional<Pose> pose = ParasiticMotion(geometry, alpha, beta, z, &why);
@@ -154,8 +155,9 @@ TEST_CASE("3-PRS closure Jacobians match central finite differences") {
 
 TEST_CASE("3-PRS FK Jacobian matches central finite differences of FK") {
   for (const Prs3Mechanism& machine : {Nominal(), Perturbed()}) {
-    for (const Eigen::Vector3d& q : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.075, -0.075, 0.015),
-                                    Eigen::Vector3d(-0.06, 0.02, 0.07)}) {
+    for (const Eigen::Vector3d& q :
+         {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.075, -0.075, 0.015),
+          Eigen::Vector3d(-0.06, 0.02, 0.07)}) {
       const ForwardKinematicsResult fk = SolveForwardKinematics(machine, q);
       REQUIRE(fk.converged());
       const std::optional<Eigen::MatrixXd> J = ForwardKinematicsJacobian(machine, q, fk.pose);
@@ -175,12 +177,14 @@ TEST_CASE("3-PRS FK Jacobian matches central finite differences of FK") {
 
 TEST_CASE("3-PRS FK stays in the working assembly mode and reports unreachable inputs") {
   const Prs3Mechanism machine = Nominal();
-  const ForwardKinematicsResult fk = SolveForwardKinematics(machine, Eigen::Vector3d(0.075, -0.075, 0.075));
+  const ForwardKinematicsResult fk =
+      SolveForwardKinematics(machine, Eigen::Vector3d(0.075, -0.075, 0.075));
   REQUIRE(fk.converged());
   CHECK(machine.InWorkingAssemblyMode(Eigen::Vector3d(0.075, -0.075, 0.075), fk.pose));
   CHECK(fk.pose.rotation(2, 2) > 0.5);  // the platform faces up
   // Sliders 1.5 m apart cannot be spanned by 0.514 m links: a result, not a crash.
-  const ForwardKinematicsResult far = SolveForwardKinematics(machine, Eigen::Vector3d(1.0, -0.5, 0.0));
+  const ForwardKinematicsResult far =
+      SolveForwardKinematics(machine, Eigen::Vector3d(1.0, -0.5, 0.0));
   CHECK_FALSE(far.converged());
   CHECK_FALSE(far.Describe().empty());
   // An unreachable pose for IK names the limb.
@@ -199,7 +203,8 @@ TEST_CASE("3-PRS ReExpressed: the same machine seen in other frames") {
   tool.rotation = RotationFromEulerUVW(0.001, 0.002, -0.01);
   tool.position = {0.001, 0.002, 0.024};
   const std::unique_ptr<Mechanism> moved = machine.ReExpressed(base, tool);
-  for (const Eigen::Vector3d& q : {Eigen::Vector3d(0.01, 0.02, -0.03), Eigen::Vector3d(-0.07, 0.07, 0)}) {
+  for (const Eigen::Vector3d& q :
+       {Eigen::Vector3d(0.01, 0.02, -0.03), Eigen::Vector3d(-0.07, 0.07, 0)}) {
     const Pose original = SolveForwardKinematics(machine, q).pose;
     const ForwardKinematicsResult fk = SolveForwardKinematics(*moved, q);
     REQUIRE(fk.converged());

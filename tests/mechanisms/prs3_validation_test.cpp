@@ -40,7 +40,8 @@ TEST_CASE("Validation: a machine without errors, measured exactly, validates at 
   RandomStream random(3);
   const ReflectorLayout layout =
       CoincidentReflectorLayout(truth.PlatformRadius(), truth.BaseRadius());
-  const SimulationResult sim = SimulateMeasurements(truth, testing::SeedGrid(), layout, 0.0, random);
+  const SimulationResult sim =
+      SimulateMeasurements(truth, testing::SeedGrid(), layout, 0.0, random);
   REQUIRE(sim.skipped == 0);
   REQUIRE(sim.data.rows.size() == 216);
 
@@ -69,7 +70,8 @@ TEST_CASE("Validation: offset reflector frames, and the truth re-expressed in th
   RandomStream random(4);
   const ReflectorLayout layout =
       OffsetReflectorLayout(truth.PlatformRadius(), truth.BaseRadius(), 0.024, random);
-  const SimulationResult sim = SimulateMeasurements(truth, testing::SeedGrid(), layout, 0.0, random);
+  const SimulationResult sim =
+      SimulateMeasurements(truth, testing::SeedGrid(), layout, 0.0, random);
   const std::unique_ptr<Mechanism> in_data_frames =
       truth.ReExpressed(BaseReflectorFrame(layout), PlatformReflectorFrame(layout));
   const ValidationReport exact = ValidateModel(*in_data_frames, sim.data);
@@ -81,13 +83,15 @@ TEST_CASE("Validation: offset reflector frames, and the truth re-expressed in th
   for (const Prs3Limb& limb : limbs) CHECK(limb.s.z() == Approx(-0.024).margin(2e-3));
 }
 
-TEST_CASE("Validation: a perturbed machine's nominal-model errors are centimetres, as computed "
-          "by a second method") {
+TEST_CASE(
+    "Validation: a perturbed machine's nominal-model errors are centimetres, as computed "
+    "by a second method") {
   const Prs3Mechanism truth(testing::PerturbedGeometry());
   RandomStream random(5);
   const ReflectorLayout layout =
       OffsetReflectorLayout(truth.PlatformRadius(), truth.BaseRadius(), 0.024, random);
-  const SimulationResult sim = SimulateMeasurements(truth, testing::SeedGrid(), layout, 5e-6, random);
+  const SimulationResult sim =
+      SimulateMeasurements(truth, testing::SeedGrid(), layout, 5e-6, random);
   const Prs3Design design = testing::NominalDesign();
   const Prs3Mechanism nominal(NominalGeometry(design));
   const ValidationReport report = ValidateModel(nominal, sim.data);

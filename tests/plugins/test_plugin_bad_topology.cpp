@@ -14,8 +14,8 @@ pkmcal::MechanismType BrokenLimb() {
     return std::unique_ptr<pkmcal::Mechanism>();
   };
   pkmcal::Topology& topology = type.topology.emplace(3);
-  topology.AddSerialLimb("limb 1", {JointType::kPrismatic, JointType::kRevolute,
-                                    JointType::kSpherical});
+  topology.AddSerialLimb("limb 1",
+                         {JointType::kPrismatic, JointType::kRevolute, JointType::kSpherical});
   topology.AddBody("limb 2 slider");
   topology.AddBody("limb 2 link");
   topology.AddBody("limb 2 stray");
@@ -23,8 +23,8 @@ pkmcal::MechanismType BrokenLimb() {
   topology.AddJoint("limb 2 R", JointType::kRevolute, "limb 2 slider", "limb 2 link");
   topology.AddJoint("limb 2 S", JointType::kSpherical, "limb 2 link", "limb 2 stray");
   topology.AddLimb("limb 2", {"limb 2 P", "limb 2 R", "limb 2 S"});
-  topology.AddSerialLimb("limb 3", {JointType::kPrismatic, JointType::kRevolute,
-                                    JointType::kSpherical});
+  topology.AddSerialLimb("limb 3",
+                         {JointType::kPrismatic, JointType::kRevolute, JointType::kSpherical});
   return type;
 }
 

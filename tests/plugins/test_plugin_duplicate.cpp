@@ -12,8 +12,7 @@ pkmcal::MechanismType TakenName() {
   };
   type.topology.emplace(3);
   for (const char* limb : {"limb 1", "limb 2", "limb 3"}) {
-    type.topology->AddSerialLimb(limb, {pkmcal::JointType::kPrismatic,
-                                        pkmcal::JointType::kRevolute,
+    type.topology->AddSerialLimb(limb, {pkmcal::JointType::kPrismatic, pkmcal::JointType::kRevolute,
                                         pkmcal::JointType::kSpherical});
   }
   return type;

@@ -1,8 +1,8 @@
 #include "pkmcal/mechanisms/prs3/prs3_inverse_kinematics.h"
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 
 #include "pkmcal/constraints/points_on_three_planes.h"
@@ -45,10 +45,10 @@ NominalInverseKinematicsResult NominalInverseKinematics(const Prs3Design& design
     const double discriminant =
         design.link_length * design.link_length - e.squaredNorm() + along * along;
     if (discriminant < 0.0) {
-      result.failure = fmt::format("limb {}: the link cannot reach the spherical joint "
-                                   "(short by {:.3g} m)",
-                                   i + 1, std::sqrt(e.squaredNorm() - along * along) -
-                                              design.link_length);
+      result.failure = fmt::format(
+          "limb {}: the link cannot reach the spherical joint "
+          "(short by {:.3g} m)",
+          i + 1, std::sqrt(e.squaredNorm() - along * along) - design.link_length);
       return result;
     }
     result.inputs[i] = -along - std::sqrt(discriminant) - design.home_height;
@@ -75,9 +75,9 @@ InverseKinematicsResult SliderInputs(const Prs3Geometry& geometry, const Pose& p
     const double along = limb.qhat.dot(e);
     const double discriminant = limb.l * limb.l - e.squaredNorm() + along * along;
     if (discriminant < 0.0) {
-      result.failure = fmt::format(
-          "limb {}: the link cannot reach the spherical joint (short by {:.3g} m)", i + 1,
-          std::sqrt(e.squaredNorm() - along * along) - limb.l);
+      result.failure =
+          fmt::format("limb {}: the link cannot reach the spherical joint (short by {:.3g} m)",
+                      i + 1, std::sqrt(e.squaredNorm() - along * along) - limb.l);
       return result;
     }
     // Eq. (21) with -sqrt (seed-notes item 3): the link reaches up from the slider.

@@ -4,15 +4,14 @@
 
 #include "pkmcal/framework/manifold.h"
 #include "pkmcal/framework/parameter_block.h"
-
 #include "pkmcal/framework/rotation.h"
 #include "pkmcal/mechanisms/prs3/prs3_calibration.h"
 #include "pkmcal/mechanisms/prs3/prs3_inverse_kinematics.h"
 
 namespace pkmcal::prs3 {
 
-void Prs3Mechanism::EvaluateClosure(const Eigen::VectorXd& inputs, const Pose& pose,
-                                    Vector6d* c, const ClosureJacobians& jacobians) const {
+void Prs3Mechanism::EvaluateClosure(const Eigen::VectorXd& inputs, const Pose& pose, Vector6d* c,
+                                    const ClosureJacobians& jacobians) const {
   if (jacobians.J_c_pose) jacobians.J_c_pose->setZero();
   if (jacobians.J_c_inputs) jacobians.J_c_inputs->setZero(6, 3);
   for (int i = 0; i < 3; ++i) {
@@ -57,16 +56,15 @@ Pose Prs3Mechanism::InitialGuess(const Eigen::VectorXd& inputs) const {
   // cross-covariance.
   const Eigen::Vector3d joints_centroid = joints.rowwise().mean();
   const Eigen::Vector3d tool_centroid = tool_points.rowwise().mean();
-  const Eigen::Matrix3d covariance = (joints.colwise() - joints_centroid) *
-                                     (tool_points.colwise() - tool_centroid).transpose();
+  const Eigen::Matrix3d covariance =
+      (joints.colwise() - joints_centroid) * (tool_points.colwise() - tool_centroid).transpose();
   Pose guess;
   guess.rotation = NearestRotation(covariance);
   guess.position = joints_centroid - guess.rotation * tool_centroid;
   return guess;
 }
 
-bool Prs3Mechanism::InWorkingAssemblyMode(const Eigen::VectorXd& inputs,
-                                          const Pose& pose) const {
+bool Prs3Mechanism::InWorkingAssemblyMode(const Eigen::VectorXd& inputs, const Pose& pose) const {
   for (int i = 0; i < 3; ++i) {
     const Prs3Limb& limb = geometry_.limbs[i];
     const Eigen::Vector3d link = pose.Apply(limb.s) - limb.Q - inputs[i] * limb.qhat;

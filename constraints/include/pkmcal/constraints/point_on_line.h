@@ -6,9 +6,9 @@
 // Blocks s (3), c (3), u (3, unit). Jacobians:
 //   J_r_s = (I - u u^T) R,  J_r_c = -(I - u u^T),  J_r_u = -(u.w) I - u w^T.
 
-#include "pkmcal/framework/constraint.h"
 #include <vector>
 
+#include "pkmcal/framework/constraint.h"
 #include "pkmcal/framework/pose.h"
 
 namespace pkmcal {

@@ -5,9 +5,9 @@
 // Blocks: n (unit normal, 3), d (offset, 1), s (point in {T}, 3). Jacobians (Eq. 10):
 //   J_r_n = (R s + p)^T,  J_r_d = -1,  J_r_s = n^T R.
 
-#include "pkmcal/framework/constraint.h"
 #include <vector>
 
+#include "pkmcal/framework/constraint.h"
 #include "pkmcal/framework/pose.h"
 
 namespace pkmcal {

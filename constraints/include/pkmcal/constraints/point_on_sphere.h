@@ -13,9 +13,9 @@
 //   e = R s + p - A,   r = |e| - (L + q)
 //   blocks s (3), A (3), L (1);  J_r_s = e^T R / |e|,  J_r_A = -e^T / |e|,  J_r_L = -1.
 
-#include "pkmcal/framework/constraint.h"
 #include <vector>
 
+#include "pkmcal/framework/constraint.h"
 #include "pkmcal/framework/pose.h"
 
 namespace pkmcal {

@@ -20,9 +20,9 @@
 namespace pkmcal {
 
 struct PlaneAndPoint {
-  Eigen::Vector3d normal;          ///< unit normal n of the plane {x : n.x = offset}, in {S}
-  double offset = 0.0;             ///< d (m)
-  Eigen::Vector3d point_in_tool;   ///< s, the platform point in {T} (m)
+  Eigen::Vector3d normal;         ///< unit normal n of the plane {x : n.x = offset}, in {S}
+  double offset = 0.0;            ///< d (m)
+  Eigen::Vector3d point_in_tool;  ///< s, the platform point in {T} (m)
 };
 
 /// The pose, or nothing with `why` set when no gamma satisfies the planes or the normals'

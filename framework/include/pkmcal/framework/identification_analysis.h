@@ -15,7 +15,7 @@ struct IdentificationAnalysis {
   std::vector<std::string> parameter_names;  ///< one per tangent coordinate ("limb1.n[1]")
   Eigen::VectorXd singular_values;           ///< of J (tangent space), largest first
   double condition = 0.0;                    ///< sigma_max / sigma_min of J (inf if singular)
-  double scaled_condition = 0.0;  ///< the same with J's columns scaled to unit norm
+  double scaled_condition = 0.0;             ///< the same with J's columns scaled to unit norm
   /// Standard deviations sqrt(s^2 diag((J^T J)^-1)), s^2 = |r|^2 / (m - n): residual
   /// variance times the inverse normal matrix, in the tangent space (m or rad).
   Eigen::VectorXd std_dev;

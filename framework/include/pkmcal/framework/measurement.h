@@ -18,11 +18,11 @@ struct ReflectorPoints {
 };
 
 struct Measurement {
-  std::string id;             ///< the row's id column, or its 1-based data-row number
-  Eigen::VectorXd inputs;     ///< actuator inputs q1..qN (metres or radians)
-  Pose pose;                  ///< measured {T} in {S} (built by Eqs. 22-23 in points form)
+  std::string id;          ///< the row's id column, or its 1-based data-row number
+  Eigen::VectorXd inputs;  ///< actuator inputs q1..qN (metres or radians)
+  Pose pose;               ///< measured {T} in {S} (built by Eqs. 22-23 in points form)
   std::optional<ReflectorPoints> points;  ///< the raw points, in points form
-  int line = 0;               ///< the row's line in its file (1-based), 0 if not from a file
+  int line = 0;  ///< the row's line in its file (1-based), 0 if not from a file
 };
 
 enum class MeasurementForm { kPose, kPoints };

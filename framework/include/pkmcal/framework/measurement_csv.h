@@ -20,7 +20,8 @@ MeasurementSet ParseMeasurementCsv(const std::string& text, const std::string& s
                                    int num_actuators);
 
 /// Formats rows in the given form (points form needs every row's points), full precision
-/// (the shortest text that reads back exactly), quaternions with qw >= 0. Each comment line is written as "# ...".
+/// (the shortest text that reads back exactly), quaternions with qw >= 0. Each comment line is
+/// written as "# ...".
 std::string FormatMeasurementCsv(const MeasurementSet& set,
                                  const std::vector<std::string>& comments);
 

@@ -31,7 +31,7 @@ struct CalibrationOptions {
 
 /// Nullable outputs of Mechanism::EvaluateClosure, Ceres style: a null pointer is not wanted.
 struct ClosureJacobians {
-  Matrix6d* J_c_pose = nullptr;          ///< d(closure)/d(pose delta), see RetractPose
+  Matrix6d* J_c_pose = nullptr;           ///< d(closure)/d(pose delta), see RetractPose
   Eigen::MatrixXd* J_c_inputs = nullptr;  ///< d(closure)/d(q), 6 x num_actuators
 };
 

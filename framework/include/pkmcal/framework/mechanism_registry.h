@@ -18,7 +18,7 @@ namespace pkmcal {
 
 /// What a mechanism plugin registers.
 struct MechanismType {
-  std::string name;   ///< as in model files, e.g. "3-PRS"
+  std::string name;  ///< as in model files, e.g. "3-PRS"
   int num_actuators = 0;
   std::string source = "built-in";  ///< "built-in" or the plugin's path
   /// Builds a machine from its model file's nominal parameters and, when present, its

@@ -28,10 +28,10 @@ enum class Termination {
 struct SolverSummary {
   std::string optimizer;
   Termination termination = Termination::kFailure;
-  std::string message;             ///< "converged", or what failed (backend codes included)
-  int iterations = 0;              ///< parameter updates taken
-  int evaluations = 0;             ///< evaluations of the residuals
-  std::vector<double> rms_history; ///< RMS residual (m) at the start, then after each update
+  std::string message;              ///< "converged", or what failed (backend codes included)
+  int iterations = 0;               ///< parameter updates taken
+  int evaluations = 0;              ///< evaluations of the residuals
+  std::vector<double> rms_history;  ///< RMS residual (m) at the start, then after each update
   bool converged() const { return termination == Termination::kConverged; }
   double final_rms() const { return rms_history.empty() ? 0.0 : rms_history.back(); }
   /// "converged", "max-iterations" or "failed: ..." (the report's `termination`).

@@ -81,8 +81,8 @@ struct ExperimentOptions {
 struct SimulatedExperiment {
   std::unique_ptr<Mechanism> truth;  ///< the machine measured, in the data's frames
   ReflectorLayout layout;
-  SimulationResult all;              ///< every reachable configuration
-  MeasurementSet identify, validate; ///< the checkerboard halves of `all`
+  SimulationResult all;               ///< every reachable configuration
+  MeasurementSet identify, validate;  ///< the checkerboard halves of `all`
   int skipped = 0;
 };
 

@@ -25,9 +25,9 @@ inline constexpr const char* kLimbPlanesStage = "limb-planes";
 inline constexpr const char* kPlanarLinkagesStage = "planar-linkages";
 inline constexpr const char* kLimbRefinementStage = "limb-refinement";
 
-std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(
-    const Prs3Geometry& start, std::shared_ptr<const MeasurementSet> data,
-    const CalibrationOptions& options);
+std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(const Prs3Geometry& start,
+                                                         std::shared_ptr<const MeasurementSet> data,
+                                                         const CalibrationOptions& options);
 
 /// The geometry the plan's blocks describe.
 Prs3Geometry GeometryFromParameters(const ParameterStore& parameters);

@@ -21,10 +21,10 @@ namespace pkmcal::prs3 {
 
 /// The design parameters of model files' "nominal" (metres).
 struct Prs3Design {
-  double base_radius = 0.314;     ///< r_p: |O P_i|, the prismatic axes' distance from O
-  double platform_radius = 0.2;   ///< r_s: |P S_i| on the platform
-  double link_length = 0.514;     ///< l
-  double home_height = 0.30;      ///< slider height above the base plane at input 0
+  double base_radius = 0.314;    ///< r_p: |O P_i|, the prismatic axes' distance from O
+  double platform_radius = 0.2;  ///< r_s: |P S_i| on the platform
+  double link_length = 0.514;    ///< l
+  double home_height = 0.30;     ///< slider height above the base plane at input 0
 };
 
 struct Prs3Limb {
