@@ -71,25 +71,40 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
     fmt::print("{:<16}{:<22}{:>12}{:>6}{:>7}{:>12}{:>12}{:>12}  {}\n", "method", "optimizer",
                "median [us]", "iter", "evals", "rms [m]", "pos [m]", "rot [rad]", "status");
   }
-  for (const Case& c : cases) {
-    const std::unique_ptr<Optimizer> optimizer = optimizers.Create(c.optimizer);
-    nlohmann::json row = {{"method", c.method}, {"optimizer", optimizer->Name()}};
+  // The runs are interleaved, round by round over the cases, so that a slow phase of a shared
+  // machine falls on every case alike and the ratios of the medians stay meaningful.
+  struct CaseRuns {
+    std::unique_ptr<Optimizer> optimizer;
     std::vector<double> times;
     MethodResult result;
     std::string failure;
-    for (int run = 0; run < options.repeat && failure.empty(); ++run) {
+  };
+  std::vector<CaseRuns> runs(cases.size());
+  for (size_t k = 0; k < cases.size(); ++k) runs[k].optimizer = optimizers.Create(cases[k].optimizer);
+  for (int round = 0; round < options.repeat; ++round) {
+    for (size_t k = 0; k < cases.size(); ++k) {
+      CaseRuns& run = runs[k];
+      if (!run.failure.empty()) continue;
       const auto start = std::chrono::steady_clock::now();
       try {
-        result = RunCalibrationMethod(c.method, *model.mechanism, identify, *optimizer);
+        run.result = RunCalibrationMethod(cases[k].method, *model.mechanism, identify, *run.optimizer);
       } catch (const UsageError&) {
         throw;
       } catch (const std::exception& e) {
-        failure = e.what();  // reported in the row; the benchmark goes on
+        run.failure = e.what();  // reported in the row; the benchmark goes on
       }
-      times.push_back(
+      run.times.push_back(
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
               .count());
     }
+  }
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    const std::unique_ptr<Optimizer>& optimizer = runs[k].optimizer;
+    std::vector<double>& times = runs[k].times;
+    const MethodResult& result = runs[k].result;
+    const std::string& failure = runs[k].failure;
+    nlohmann::json row = {{"method", c.method}, {"optimizer", optimizer->Name()}};
     std::sort(times.begin(), times.end());
     const double median = times.size() % 2
                               ? times[times.size() / 2]

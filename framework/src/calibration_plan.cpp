@@ -147,7 +147,8 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
       if (!part.problem) {
         throw PlanError(fmt::format("stage '{}', {}: no problem built", stage.name, part.label));
       }
-      const IdentificationAnalysis start = AnalyzeIdentification(*part.problem);
+      const IdentificationAnalysis start =
+          AnalyzeIdentification(*part.problem, AnalysisDetail::kRankOnly);
       if (start.rank_deficient) {
         const std::string count =
             part.problem->NumResiduals() < part.problem->TangentSize()

@@ -1,14 +1,17 @@
 #include "pkmcal/framework/identification_analysis.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
 
 namespace pkmcal {
 
-IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem) {
+IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem,
+                                             AnalysisDetail detail) {
+  const bool full = detail == AnalysisDetail::kFull;
   IdentificationAnalysis analysis;
-  analysis.parameter_names = problem.TangentNames();
+  if (full) analysis.parameter_names = problem.TangentNames();
   Eigen::VectorXd r;
   Eigen::MatrixXd J;
   problem.Evaluate(&r, &J);
@@ -18,25 +21,31 @@ IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem)
   if (n == 0) return analysis;
 
   // Singular values of J are the square roots of the normal matrix's eigenvalues.
-  const Eigen::MatrixXd normal = J.transpose().lazyProduct(J);
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(normal, Eigen::EigenvaluesOnly);
-  analysis.singular_values = raw.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
-  const double smax = analysis.singular_values[0];
-  const double smin = m >= n ? analysis.singular_values[n - 1] : 0.0;
-  analysis.condition = smin > 0 ? smax / smin : inf;
+  const Eigen::MatrixXd normal = NormalMatrix(J);
+  if (full) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(normal, Eigen::EigenvaluesOnly);
+    analysis.singular_values = raw.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
+    const double smax = analysis.singular_values[0];
+    const double smin = m >= n ? analysis.singular_values[n - 1] : 0.0;
+    analysis.condition = smin > 0 ? smax / smin : inf;
+  }
 
-  // Rank on the column-scaled problem: the columns mix metres and radians.
+  // Rank on the column-scaled problem: the columns mix metres and radians. Eigenvalues only
+  // here; the eigenvectors are needed only to name a null space.
   const Eigen::VectorXd norms = normal.diagonal().cwiseSqrt();
   Eigen::VectorXd inverse_norms(n);
   for (int k = 0; k < n; ++k) inverse_norms[k] = norms[k] > 0 ? 1.0 / norms[k] : 0.0;
   const Eigen::MatrixXd scaled = inverse_norms.asDiagonal() * normal * inverse_norms.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scaled);
-  const Eigen::VectorXd scaled_sv = eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> values(scaled, Eigen::EigenvaluesOnly);
+  Eigen::VectorXd scaled_sv = values.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
   const double scaled_min = m >= n ? scaled_sv[0] : 0.0;
   analysis.scaled_condition = scaled_min > 0 ? scaled_sv[n - 1] / scaled_min : inf;
   analysis.rank_deficient = m < n || (norms.array() == 0.0).any() ||
                             !(analysis.scaled_condition <= kRankDeficientScaledCondition);
   if (analysis.rank_deficient) {
+    if (!full) analysis.parameter_names = problem.TangentNames();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scaled);
+    scaled_sv = eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt();
     std::vector<bool> named(n, false);
     for (int k = 0; k < n; ++k) named[k] = norms[k] == 0.0;
     for (int j = 0; j < n; ++j) {
@@ -47,14 +56,17 @@ IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem)
     for (int k = 0; k < n; ++k) {
       if (named[k]) analysis.null_space.push_back(analysis.parameter_names[k]);
     }
-    analysis.std_dev = Eigen::VectorXd::Constant(n, inf);
+    if (full) analysis.std_dev = Eigen::VectorXd::Constant(n, inf);
     return analysis;
   }
-  // Covariance s^2 (J^T J)^-1 in the tangent space, through the scaled eigen-decomposition.
+  if (!full) return analysis;
+  // Covariance s^2 (J^T J)^-1 in the tangent space: with the scaled normal matrix S = L L^T
+  // (well conditioned, by the test above), diag(S^-1)_k = |column k of L^-1|^2.
   const double variance = m > n ? r.squaredNorm() / (m - n) : 0.0;
-  const Eigen::MatrixXd& V = eigen.eigenvectors();
-  const Eigen::VectorXd scaled_variances =
-      (V.array().square().matrix() * eigen.eigenvalues().cwiseInverse());
+  const Eigen::LLT<Eigen::MatrixXd> cholesky(scaled);
+  Eigen::MatrixXd inverse_factor = Eigen::MatrixXd::Identity(n, n);
+  cholesky.matrixL().solveInPlace(inverse_factor);
+  const Eigen::VectorXd scaled_variances = inverse_factor.colwise().squaredNorm().transpose();
   analysis.std_dev =
       (variance * scaled_variances).cwiseMax(0.0).cwiseSqrt().cwiseProduct(inverse_norms);
   return analysis;

@@ -117,10 +117,16 @@ void LeastSquaresProblem::EvaluateUncached(Eigen::VectorXd* residuals, Eigen::Ma
   if (J) J->setZero(num_residuals_, tangent_size_);
   // Per-block ambient-to-tangent maps, once per evaluation; one scratch Jacobian per block
   // slot, sized for the largest term.
-  std::vector<Eigen::MatrixXd> plus_jacobians;
+  std::vector<Eigen::MatrixXd>& plus_jacobians = workspace_.plus_jacobians;
+  std::vector<char>& plus_is_identity = workspace_.plus_is_identity;
   if (J) {
-    for (const ParameterBlock* block : free_blocks_) {
-      plus_jacobians.push_back(block->manifold->PlusJacobian(block->value));
+    plus_jacobians.resize(free_blocks_.size());
+    plus_is_identity.resize(free_blocks_.size());
+    for (size_t k = 0; k < free_blocks_.size(); ++k) {
+      const ParameterBlock* block = free_blocks_[k];
+      plus_jacobians[k] = block->manifold->PlusJacobian(block->value);
+      const Eigen::MatrixXd& P = plus_jacobians[k];
+      plus_is_identity[k] = P.rows() == P.cols() && P.isIdentity(0.0);
     }
   }
   std::vector<std::vector<double>>& scratch = workspace_.scratch;
@@ -146,8 +152,13 @@ void LeastSquaresProblem::EvaluateUncached(Eigen::VectorXd* residuals, Eigen::Ma
         const Eigen::MatrixXd& P = plus_jacobians[term.free_index[k]];
         const double* ambient = scratch[k].data();
         const int a = static_cast<int>(P.rows()), t = static_cast<int>(P.cols());
+        const bool identity = plus_is_identity[term.free_index[k]];
         for (int c = 0; c < t; ++c) {
           double* column = J->col(term.tangent_offsets[k] + c).data() + row;
+          if (identity) {
+            for (int i = 0; i < m; ++i) column[i] += ambient[i * a + c];
+            continue;
+          }
           const double* p = P.col(c).data();
           for (int i = 0; i < m; ++i) {
             const double* a_row = ambient + i * a;
@@ -188,6 +199,32 @@ std::vector<Eigen::VectorXd> LeastSquaresProblem::SaveState() const {
 void LeastSquaresProblem::RestoreState(const std::vector<Eigen::VectorXd>& state) {
   cache_.valid = false;
   for (size_t f = 0; f < free_blocks_.size(); ++f) free_blocks_[f]->value = state[f];
+}
+
+Eigen::MatrixXd NormalMatrix(const Eigen::MatrixXd& J) {
+  const Eigen::Index m = J.rows(), n = J.cols();
+  // Each column's rows from its first to its last nonzero: the terms of a problem are stacked
+  // in row bands and a block appears in few of them, so most column pairs barely overlap.
+  std::vector<Eigen::Index> first(n, m), last(n, 0);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double* column = J.col(j).data();
+    Eigen::Index i = 0;
+    while (i < m && column[i] == 0.0) ++i;
+    first[j] = i;
+    Eigen::Index k = m;
+    while (k > i && column[k - 1] == 0.0) --k;
+    last[j] = k;
+  }
+  Eigen::MatrixXd normal(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index i = j; i < n; ++i) {
+      const Eigen::Index begin = std::max(first[i], first[j]), end = std::min(last[i], last[j]);
+      normal(i, j) = normal(j, i) =
+          begin < end ? J.col(i).segment(begin, end - begin).dot(J.col(j).segment(begin, end - begin))
+                      : 0.0;
+    }
+  }
+  return normal;
 }
 
 }  // namespace pkmcal

@@ -74,7 +74,7 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
   summary.message = "max-iterations";
   while (summary.iterations < options.max_iterations) {
     // Eqs. (11), (15): the full Gauss-Newton step, in the tangent space.
-    const Eigen::VectorXd step = -SolveNormal(J.transpose().lazyProduct(J), J.transpose() * r);
+    const Eigen::VectorXd step = -SolveNormal(NormalMatrix(J), J.transpose() * r);
     if (!step.allFinite()) {
       summary.termination = Termination::kFailure;
       summary.message = "non-finite Gauss-Newton step";
@@ -119,7 +119,7 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
   summary.termination = Termination::kMaxIterations;
   summary.message = "max-iterations";
 
-  Eigen::MatrixXd JtJ = J.transpose().lazyProduct(J);
+  Eigen::MatrixXd JtJ = NormalMatrix(J);
   Eigen::VectorXd g = J.transpose() * r;
   // Damping relative to the (Marquardt-scaled) normal matrix. Calibration problems are
   // nearly linear near their start but ill-conditioned (scaled normal-matrix condition up to
@@ -155,7 +155,7 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
       ++summary.evaluations;
       summary.rms_history.push_back(Rms(r));
       cost = 0.5 * r.squaredNorm();
-      JtJ = J.transpose().lazyProduct(J);
+      JtJ = NormalMatrix(J);
       g = J.transpose() * r;
       lambda = std::max(1e-15, lambda * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)));
       nu = 2.0;

@@ -31,7 +31,16 @@ struct IdentificationAnalysis {
 /// near 1e8; well-posed calibration problems sit near 1e2-1e5.
 inline constexpr double kRankDeficientScaledCondition = 1e7;
 
+/// How much an analysis computes.
+enum class AnalysisDetail {
+  kFull,      ///< everything above
+  kRankOnly,  ///< scaled_condition and rank_deficient (with the null space when deficient):
+              ///< the check before solving; singular_values, condition and std_dev are left
+              ///< empty, and parameter_names too unless the problem is rank deficient
+};
+
 /// Analyses the problem at its current point.
-IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem);
+IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem,
+                                             AnalysisDetail detail = AnalysisDetail::kFull);
 
 }  // namespace pkmcal

@@ -71,6 +71,8 @@ class LeastSquaresProblem {
     std::vector<std::vector<double>> scratch;
     std::vector<const double*> values;
     std::vector<double*> jacobians;
+    std::vector<Eigen::MatrixXd> plus_jacobians;  ///< per free block, this evaluation's
+    std::vector<char> plus_is_identity;           ///< per free block: Euclidean, no chain rule
   };
   mutable Workspace workspace_;
   struct Cache {
@@ -92,5 +94,10 @@ class LeastSquaresProblem {
   mutable int max_blocks_per_term_ = 0;
   mutable int max_jacobian_size_ = 0;
 };
+
+/// The normal matrix J^T J of a tall, narrow Jacobian (many residuals, few parameters: the
+/// shape of every limb-wise calibration problem), as column dot products: for these shapes
+/// cheaper than a general or rank-update product, which packs the whole matrix first.
+Eigen::MatrixXd NormalMatrix(const Eigen::MatrixXd& J);
 
 }  // namespace pkmcal
