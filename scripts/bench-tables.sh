@@ -28,11 +28,20 @@ echo "Noise floor (the true machine on the validation rows): $("$pk" validate --
   | table "The seed's experiment: 108 identify / 108 validate poses, 5 um noise, every method and optimizer (median of 5 runs)"
 
 methods=(--method two-step --method two-step+refine --method simultaneous --method full-pose)
+"$pk" bench --model nominal.json --data seed-id.csv --validate seed-val.csv --json --repeat 51 \
+  "${methods[@]}" --optimizer gauss-newton --optimizer levenberg-marquardt \
+  | python3 "$here/bench_tables.py" ratios
+
 for levels in 3 6 10 22 47; do
   simulate "$levels" 5e-6 "n$levels"
-  repeat=$([ "$levels" -ge 22 ] && echo 3 || echo 9)
-  "$pk" bench --model nominal.json --data "n$levels-id.csv" --validate "n$levels-val.csv" --json \
-    --repeat "$repeat" "${methods[@]}" --optimizer gauss-newton --optimizer levenberg-marquardt
+  repeat=$([ "$levels" -ge 22 ] && echo 5 || echo 9)
+  # One process per method: at 1e5 poses the joint methods' Jacobians (tens of MB) would
+  # leave the allocator in a state that taxes the next case in the same process.
+  for method in two-step two-step+refine simultaneous full-pose; do
+    "$pk" bench --model nominal.json --data "n$levels-id.csv" --validate "n$levels-val.csv" \
+      --json --repeat "$repeat" --method "$method" --optimizer gauss-newton \
+      --optimizer levenberg-marquardt
+  done
 done | python3 "$here/bench_tables.py" scaling
 
 for noise in 0 5e-6 2e-5 5e-5; do
@@ -48,3 +57,25 @@ for l in sys.stdin:
     r["noise"] = float(sys.argv[1]); r["floor_p"] = floor["position_error_m"]["mean"]; r["floor_o"] = floor["orientation_error_rad"]["mean"]
     print(json.dumps(r))' "$noise" "$floor"
 done | python3 "$here/bench_tables.py" noise
+
+for mechanism in 3-PRS 3-RPS 6-UPS; do
+  "$pk" init "$mechanism" --out "small-$mechanism.json" >/dev/null
+  for seed in 1 2 3 4 5 6 7 8 9 10; do
+    "$pk" simulate --model "small-$mechanism.json" --perturb 1e-3 --noise 5e-6 --grid 4 \
+      --seed "$seed" --out small-id.csv --split-out small-val.csv --truth-out small-truth.json \
+      2>/dev/null
+    floor=$("$pk" validate --model small-truth.json --data small-val.csv --json | python3 -c '
+import json, sys; j = json.load(sys.stdin)
+print(json.dumps({k: j[k]["mean"] for k in ("position_error_m", "orientation_error_rad")}))')
+    "$pk" bench --model "small-$mechanism.json" --data small-id.csv --validate small-val.csv \
+      --json --repeat 3 --method two-step --method two-step+refine --optimizer gauss-newton \
+      | python3 -c '
+import json, sys
+floor = json.loads(sys.argv[3])
+for l in sys.stdin:
+    r = json.loads(l)
+    r["mechanism"] = sys.argv[1]; r["seed"] = int(sys.argv[2])
+    r["floor_p"] = floor["position_error_m"]; r["floor_o"] = floor["orientation_error_rad"]
+    print(json.dumps(r))' "$mechanism" "$seed" "$floor"
+  done
+done | python3 "$here/bench_tables.py" small

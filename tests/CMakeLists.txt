@@ -72,6 +72,12 @@ add_dependencies(pkmcal_tests ${pkmcal_test_plugins})
 add_test(NAME plugins.cli
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/plugin_cli_test.sh $<TARGET_FILE:pkmcal>
           ${PKMCAL_TEST_PLUGIN_DIR})
+# The user's workflow on every registered mechanism, the 6-PUS plugin included: init,
+# simulate, calibrate on half the rows, validate on the other half against the noise floor.
+add_test(NAME plugins.workflow
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/mechanism_workflow_test.sh
+          $<TARGET_FILE:pkmcal> ${PKMCAL_TEST_PLUGIN_DIR})
+set_tests_properties(plugins.workflow PROPERTIES TIMEOUT 900)
 # The installed package from outside: install this build into a temporary prefix, build
 # examples/out_of_tree_plugin against it, calibrate a simulated 6-PUS through the plugin.
 # Skipped (exit 77) in a sanitizer build, whose archives a plugin cannot link on its own.
