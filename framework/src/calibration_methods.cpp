@@ -167,8 +167,14 @@ MethodResult FromCalibration(const std::string& method, Calibration&& calibratio
       count += part.analysis.num_residuals;
       if (!part.summary.converged() && result.converged) {
         result.converged = false;
-        result.status =
-            fmt::format("{} ({}, {})", part.summary.TerminationText(), stage.name, part.label);
+        // "max-iterations (limb-planes, limb 1; nlopt: NLOPT_MAXEVAL_REACHED (5) ...)"
+        std::string text = part.summary.DetailedTerminationText();
+        std::string detail;
+        if (const size_t open = text.find(" ("); open != std::string::npos && text.back() == ')') {
+          detail = "; " + text.substr(open + 2, text.size() - open - 3);
+          text.resize(open);
+        }
+        result.status = fmt::format("{} ({}, {}{})", text, stage.name, part.label, detail);
       }
     }
   }
@@ -202,7 +208,7 @@ MethodResult SolveAllAtOnce(const std::string& method, const Mechanism& start,
   result.evaluations = summary.evaluations;
   result.final_rms = summary.final_rms();
   result.converged = summary.converged();
-  result.status = summary.TerminationText();
+  result.status = summary.DetailedTerminationText();
   result.identified = start.WithParameters(*parameters);
   return result;
 }

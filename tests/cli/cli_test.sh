@@ -773,7 +773,9 @@ run "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$
 cp "$OUT" "$WORK/bench2.jsonl"
 [ "$STATUS" = 0 ] && python3 -c "import json, sys
 $BENCH_ROW_KEYS
-assert len(rows) == 3, rows" "$WORK/bench2.jsonl" \
+assert len(rows) == 3, rows
+mma = [r for r in rows if r['optimizer'] == 'nlopt:LD_MMA'][0]
+assert mma['status'] == 'converged' or 'NLOPT_' in mma['status'], mma" "$WORK/bench2.jsonl" \
   && pass "bench: NLopt's crash-prone AUGLAG family runs, each row reported" \
   || fail "bench: AUGLAG rows" "exit $STATUS; $(stderr_text)"
 expect_fail 2 "bench: unknown method is a usage error" "full-pose" -- \

@@ -36,6 +36,9 @@ struct SolverSummary {
   double final_rms() const { return rms_history.empty() ? 0.0 : rms_history.back(); }
   /// "converged", "max-iterations" or "failed: ..." (the report's `termination`).
   std::string TerminationText() const;
+  /// TerminationText() with the backend's detail where it has one: "max-iterations (nlopt:
+  /// NLOPT_MAXEVAL_REACHED (5) in the last of 50 rounds)" (the bench's `status`).
+  std::string DetailedTerminationText() const;
 };
 
 class Optimizer {
