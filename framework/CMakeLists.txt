@@ -24,6 +24,7 @@ add_library(pkmcal_framework
   src/calibration_plan.cpp
   src/calibration.cpp
   src/calibration_methods.cpp
+  src/plan_building.cpp
   src/thread_pool.cpp
 )
 add_library(pkmcal::framework ALIAS pkmcal_framework)

@@ -16,6 +16,7 @@ add_executable(pkmcal_tests
   framework/calibration_methods_test.cpp
   framework/manifold_test.cpp
   framework/calibration_plan_test.cpp
+  framework/plan_building_test.cpp
   framework/optimizer_conformance_test.cpp
   constraints/constraint_conformance_test.cpp
   mechanisms/prs3_kinematics_test.cpp

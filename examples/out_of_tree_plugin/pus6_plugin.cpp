@@ -17,6 +17,7 @@
 #include "pkmcal/constraints/point_on_sphere.h"
 #include "pkmcal/framework/calibration_plan.h"
 #include "pkmcal/framework/measurement.h"
+#include "pkmcal/framework/plan_building.h"
 #include "pkmcal/framework/plugin_api.h"
 #include "pkmcal/framework/rotation.h"
 
@@ -30,20 +31,16 @@ struct Leg {
 };
 using Legs = std::array<Leg, 6>;
 
-std::string Block(int k, const char* role) { return fmt::format("leg{}.{}", k + 1, role); }
+std::string Block(int k, const char* role) { return ChainBlockName("leg", k + 1, role); }
 std::vector<std::string> LegBlocks(int k) {
   return {Block(k, "s"), Block(k, "Q"), Block(k, "qhat"), Block(k, "l")};
 }
 
 Legs NominalLegs(const ModelNode& nominal) {
-  auto positive = [&](const char* key) {
-    const double x = nominal.Number(key);
-    if (!(x > 0.0)) nominal.Child(key).Fail(fmt::format("must be positive, is {}", x));
-    return x;
-  };
-  const double rb = positive("base_radius"), rp = positive("platform_radius");
+  const double rb = nominal.PositiveNumber("base_radius");
+  const double rp = nominal.PositiveNumber("platform_radius");
   const double hb = nominal.Number("base_half_angle"), hp = nominal.Number("platform_half_angle");
-  const double l = positive("leg_length");
+  const double l = nominal.PositiveNumber("leg_length");
   Legs legs;
   for (int k = 0; k < 6; ++k) {
     const double sign = k % 2 == 0 ? -1.0 : 1.0, m = (k / 2) * 2.0 * M_PI / 3.0;
@@ -190,14 +187,10 @@ class Pus6 final : public Mechanism {
         part.limb = k + 1;
         const std::vector<std::string> names = LegBlocks(k);
         for (const std::string& name : names) part.blocks->Add(parameters.Get(name));
-        std::vector<Pose> poses;
-        std::vector<double> inputs;
-        for (const Measurement& m : data->rows) {
-          poses.push_back(m.pose);
-          inputs.push_back(m.inputs[k]);
-        }
         part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
-        part.problem->AddTerm(std::make_shared<PointOnSlidingSphere>(poses, inputs), names);
+        part.problem->AddTerm(std::make_shared<PointOnSlidingSphere>(MeasuredPoses(*data),
+                                                                     ActuatorInputs(*data, k + 1)),
+                              names);
         for (const std::string& name : names) part.problem->SetFree(name);
         part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
           for (const std::string& name : names) out.Put(solved.Get(name));
@@ -212,10 +205,10 @@ class Pus6 final : public Mechanism {
   std::unique_ptr<Mechanism> WithParameters(const ParameterStore& parameters) const override {
     Legs legs;
     for (int k = 0; k < 6; ++k) {
-      legs[k].s = parameters.Get(Block(k, "s")).value;
-      legs[k].Q = parameters.Get(Block(k, "Q")).value;
-      legs[k].qhat = Vector3d(parameters.Get(Block(k, "qhat")).value).normalized();
-      legs[k].l = parameters.Get(Block(k, "l")).value[0];
+      legs[k].s = Vector3Value(parameters, Block(k, "s"));
+      legs[k].Q = Vector3Value(parameters, Block(k, "Q"));
+      legs[k].qhat = Vector3Value(parameters, Block(k, "qhat")).normalized();
+      legs[k].l = ScalarValue(parameters, Block(k, "l"));
     }
     return std::make_unique<Pus6>(legs);
   }

@@ -154,6 +154,23 @@ std::string ModelNode::Describe(const std::string& what) const {
 
 void ModelNode::Fail(const std::string& what) const { throw InvalidValueError(Describe(what)); }
 
+double ModelNode::PositiveNumber(std::string_view key, std::string_view unit) const {
+  const ModelNode value = Child(key);
+  const double x = value.AsNumber();
+  if (!(x > 0.0)) value.Fail(fmt::format("must be positive ({}), is {}", unit, x));
+  return x;
+}
+
+Eigen::Vector3d ModelNode::UnitVector3(std::string_view key) const {
+  const ModelNode value = Child(key);
+  const Eigen::Vector3d v = value.AsVector3();
+  const double norm = v.norm();
+  if (!(std::abs(norm - 1.0) <= 1e-6)) {
+    value.Fail(fmt::format("must be a unit vector, has norm {:.9g}", norm));
+  }
+  return v / norm;
+}
+
 bool ModelNode::IsObject() const { return Json(value_).is_object(); }
 bool ModelNode::IsArray() const { return Json(value_).is_array(); }
 

@@ -5,52 +5,15 @@
 #include <cmath>
 
 #include "pkmcal/constraints/planar_point_on_circle.h"
+#include "pkmcal/constraints/plane_frame.h"
 #include "pkmcal/constraints/point_on_plane.h"
 #include "pkmcal/constraints/point_on_sphere.h"
+#include "pkmcal/framework/plan_building.h"
 
 namespace pkmcal::prs3 {
 namespace {
 
-std::string Block(int limb, const char* role) { return fmt::format("limb{}.{}", limb, role); }
-
-double Scalar(const ParameterStore& store, const std::string& name) {
-  return store.Get(name).value[0];
-}
-Eigen::Vector3d Vector(const ParameterStore& store, const std::string& name) {
-  return store.Get(name).value;
-}
-
-std::vector<ParameterBlock*> Lookup(ParameterStore& store, const std::vector<std::string>& names) {
-  std::vector<ParameterBlock*> blocks;
-  for (const std::string& name : names) blocks.push_back(&store.Get(name));
-  return blocks;
-}
-
-std::vector<Pose> Poses(const MeasurementSet& data) {
-  std::vector<Pose> poses;
-  poses.reserve(data.rows.size());
-  for (const Measurement& m : data.rows) poses.push_back(m.pose);
-  return poses;
-}
-
-std::vector<double> Inputs(const MeasurementSet& data, int limb) {
-  std::vector<double> inputs;
-  inputs.reserve(data.rows.size());
-  for (const Measurement& m : data.rows) inputs.push_back(m.inputs[limb - 1]);
-  return inputs;
-}
-
-// The limb plane's local frame {O_i} of Eq. (12): origin O_i = d n, x axis towards the
-// projection of the slider's foot point onto the plane, z = n, y = z x x.
-Pose LimbPlaneFrame(const Eigen::Vector3d& n, double d, const Eigen::Vector3d& foot) {
-  Pose frame;
-  frame.position = d * n;
-  const Eigen::Vector3d x = (foot - n.dot(foot) * n).normalized();
-  frame.rotation.col(0) = x;
-  frame.rotation.col(1) = n.cross(x);
-  frame.rotation.col(2) = n;
-  return frame;
-}
+std::string Block(int limb, const char* role) { return ChainBlockName("limb", limb, role); }
 
 SubProblem LimbPlaneProblem(const ParameterStore& parameters, const MeasurementSet& data,
                             int limb) {
@@ -60,8 +23,8 @@ SubProblem LimbPlaneProblem(const ParameterStore& parameters, const MeasurementS
   for (const char* role : {"n", "d", "s"}) part.blocks->Add(parameters.Get(Block(limb, role)));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
   const std::vector<std::string> names = {Block(limb, "n"), Block(limb, "d"), Block(limb, "s")};
-  part.problem->AddTermOnBlocks(std::make_shared<PointOnPlane>(Poses(data)),
-                                Lookup(*part.blocks, names));
+  part.problem->AddTermOnBlocks(std::make_shared<PointOnPlane>(MeasuredPoses(data)),
+                                BlocksNamed(*part.blocks, names));
   for (const std::string& name : names) part.problem->SetFree(name);
   part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
     for (const std::string& name : names) out.Put(solved.Get(name));
@@ -74,12 +37,13 @@ SubProblem PlanarLinkageProblem(const ParameterStore& parameters, const Measurem
   SubProblem part;
   part.label = fmt::format("limb {}", limb);
   part.limb = limb;
-  const Eigen::Vector3d n = Vector(parameters, Block(limb, "n"));
-  const double d = Scalar(parameters, Block(limb, "d"));
-  const Eigen::Vector3d s = Vector(parameters, Block(limb, "s"));
-  const Eigen::Vector3d Q = Vector(parameters, Block(limb, "Q"));
-  const Eigen::Vector3d qhat = Vector(parameters, Block(limb, "qhat"));
-  const Pose frame = LimbPlaneFrame(n, d, Eigen::Vector3d(Q.x(), Q.y(), 0.0));
+  const Eigen::Vector3d n = Vector3Value(parameters, Block(limb, "n"));
+  const double d = ScalarValue(parameters, Block(limb, "d"));
+  const Eigen::Vector3d s = Vector3Value(parameters, Block(limb, "s"));
+  const Eigen::Vector3d Q = Vector3Value(parameters, Block(limb, "Q"));
+  const Eigen::Vector3d qhat = Vector3Value(parameters, Block(limb, "qhat"));
+  // The limb plane's frame {O_i} (Eq. 12), x towards the slider's foot point.
+  const Pose frame = PlaneFrame(n, d, Eigen::Vector3d(Q.x(), Q.y(), 0.0));
   const Pose to_local = frame.Inverse();
   const Eigen::Vector3d Q_local = to_local.Apply(Q);
   const Eigen::Vector3d qhat_local = to_local.rotation * qhat;
@@ -97,8 +61,8 @@ SubProblem PlanarLinkageProblem(const ParameterStore& parameters, const Measurem
     joints.push_back(to_local.Apply(m.pose.Apply(s)).head<2>());  // rbar_S in {O_i}
   }
   part.problem->AddTermOnBlocks(
-      std::make_shared<PlanarPointOnSlidingCircle>(std::move(joints), Inputs(data, limb)),
-      Lookup(*part.blocks, {r_Q, phi, l}));
+      std::make_shared<PlanarPointOnSlidingCircle>(std::move(joints), ActuatorInputs(data, limb)),
+      BlocksNamed(*part.blocks, {r_Q, phi, l}));
   for (const std::string& name : {r_Q, phi, l}) part.problem->SetFree(name);
   part.write_back = [frame, limb, r_Q, phi, l](const ParameterStore& solved, ParameterStore& out) {
     // Eq. (16): back to {S}, the 2-D r_Q padded to 3-D.
@@ -119,7 +83,7 @@ SubProblem LimbRefinementProblem(const ParameterStore& parameters, const Measure
   part.limb = limb;
   const std::string n = Block(limb, "n"), d = Block(limb, "d"), s = Block(limb, "s"),
                     Q = Block(limb, "Q"), qhat = Block(limb, "qhat"), l = Block(limb, "l");
-  const Eigen::Vector3d normal = Vector(parameters, n);
+  const Eigen::Vector3d normal = Vector3Value(parameters, n);
   part.blocks->Add(parameters.Get(n));
   part.blocks->Add(parameters.Get(d));
   part.blocks->Add(parameters.Get(s));
@@ -134,25 +98,17 @@ SubProblem LimbRefinementProblem(const ParameterStore& parameters, const Measure
                     {}});
   part.blocks->Add(parameters.Get(l));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
-  part.problem->AddTermOnBlocks(std::make_shared<PointOnPlane>(Poses(data)),
-                                Lookup(*part.blocks, {n, d, s}));
+  part.problem->AddTermOnBlocks(std::make_shared<PointOnPlane>(MeasuredPoses(data)),
+                                BlocksNamed(*part.blocks, {n, d, s}));
   part.problem->AddTermOnBlocks(
-      std::make_shared<PointOnSlidingSphere>(Poses(data), Inputs(data, limb)),
-      Lookup(*part.blocks, {s, Q, qhat, l}));
+      std::make_shared<PointOnSlidingSphere>(MeasuredPoses(data), ActuatorInputs(data, limb)),
+      BlocksNamed(*part.blocks, {s, Q, qhat, l}));
   const std::vector<std::string> names = {n, d, s, Q, qhat, l};
   for (const std::string& name : names) part.problem->SetFree(name);
   part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
     for (const std::string& name : names) out.Get(name).value = solved.Get(name).value;
   };
   return part;
-}
-
-std::vector<std::string> LimbBlocks(std::initializer_list<const char*> roles) {
-  std::vector<std::string> names;
-  for (int limb = 1; limb <= 3; ++limb) {
-    for (const char* role : roles) names.push_back(Block(limb, role));
-  }
-  return names;
 }
 
 }  // namespace
@@ -179,16 +135,17 @@ std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(const Prs3Geometry& sta
   };
   plan->AddStage({kLimbPlanesStage,
                   {},
-                  LimbBlocks({"n", "d", "s"}),
-                  LimbBlocks({"n", "d", "s"}),
+                  ChainBlockNames("limb", 3, {"n", "d", "s"}),
+                  ChainBlockNames("limb", 3, {"n", "d", "s"}),
                   per_limb(&LimbPlaneProblem)});
   plan->AddStage({kPlanarLinkagesStage,
                   {kLimbPlanesStage},
-                  LimbBlocks({"n", "d", "s", "Q", "qhat", "l"}),
-                  LimbBlocks({"Q", "qhat", "l"}),
+                  ChainBlockNames("limb", 3, {"n", "d", "s", "Q", "qhat", "l"}),
+                  ChainBlockNames("limb", 3, {"Q", "qhat", "l"}),
                   per_limb(&PlanarLinkageProblem)});
   if (options.refine) {
-    const std::vector<std::string> all = LimbBlocks({"n", "d", "s", "Q", "qhat", "l"});
+    const std::vector<std::string> all =
+        ChainBlockNames("limb", 3, {"n", "d", "s", "Q", "qhat", "l"});
     plan->AddStage(
         {kLimbRefinementStage, {kPlanarLinkagesStage}, all, all, per_limb(&LimbRefinementProblem)});
   }
@@ -199,12 +156,12 @@ Prs3Geometry GeometryFromParameters(const ParameterStore& parameters) {
   Prs3Geometry geometry;
   for (int limb = 1; limb <= 3; ++limb) {
     Prs3Limb& g = geometry.limbs[limb - 1];
-    g.n = Vector(parameters, Block(limb, "n")).normalized();
-    g.d = Scalar(parameters, Block(limb, "d"));
-    g.s = Vector(parameters, Block(limb, "s"));
-    g.Q = Vector(parameters, Block(limb, "Q"));
-    g.qhat = Vector(parameters, Block(limb, "qhat")).normalized();
-    g.l = Scalar(parameters, Block(limb, "l"));
+    g.n = Vector3Value(parameters, Block(limb, "n")).normalized();
+    g.d = ScalarValue(parameters, Block(limb, "d"));
+    g.s = Vector3Value(parameters, Block(limb, "s"));
+    g.Q = Vector3Value(parameters, Block(limb, "Q"));
+    g.qhat = Vector3Value(parameters, Block(limb, "qhat")).normalized();
+    g.l = ScalarValue(parameters, Block(limb, "l"));
   }
   return geometry;
 }

@@ -32,32 +32,11 @@ Prs3Geometry NominalGeometry(const Prs3Design& design) {
   return geometry;
 }
 
-namespace {
-
-double Positive(const ModelNode& node, const char* key) {
-  const ModelNode value = node.Child(key);
-  const double x = value.AsNumber();
-  if (!(x > 0.0)) value.Fail(fmt::format("must be positive (metres), is {}", x));
-  return x;
-}
-
-Eigen::Vector3d UnitVector(const ModelNode& node, const char* key) {
-  const ModelNode value = node.Child(key);
-  const Eigen::Vector3d v = value.AsVector3();
-  const double norm = v.norm();
-  if (!(std::abs(norm - 1.0) <= 1e-6)) {
-    value.Fail(fmt::format("must be a unit vector, has norm {:.9g}", norm));
-  }
-  return v / norm;
-}
-
-}  // namespace
-
 Prs3Design ReadDesign(const ModelNode& nominal) {
   Prs3Design design;
-  design.base_radius = Positive(nominal, "base_radius");
-  design.platform_radius = Positive(nominal, "platform_radius");
-  design.link_length = Positive(nominal, "link_length");
+  design.base_radius = nominal.PositiveNumber("base_radius");
+  design.platform_radius = nominal.PositiveNumber("platform_radius");
+  design.link_length = nominal.PositiveNumber("link_length");
   design.home_height = nominal.Number("home_height");
   if (!(design.link_length > std::abs(design.base_radius - design.platform_radius))) {
     nominal.Child("link_length")
@@ -84,12 +63,12 @@ Prs3Geometry ReadGeometry(const ModelNode& identified) {
   for (int i = 0; i < 3; ++i) {
     const ModelNode node = limbs.Element(i);
     Prs3Limb& limb = geometry.limbs[i];
-    limb.n = UnitVector(node, "n");
+    limb.n = node.UnitVector3("n");
     limb.d = node.Number("d");
     limb.s = node.Vector3("s");
     limb.Q = node.Vector3("Q");
-    limb.qhat = UnitVector(node, "qhat");
-    limb.l = Positive(node, "l");
+    limb.qhat = node.UnitVector3("qhat");
+    limb.l = node.PositiveNumber("l");
     if (std::abs(limb.n.dot(limb.qhat)) > 0.5) {
       node.Child("qhat").Fail(
           fmt::format("the slider direction is far out of the limb plane (n.qhat = {:.3g})",

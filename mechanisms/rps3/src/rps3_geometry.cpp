@@ -39,32 +39,11 @@ Eigen::Vector3d PlatformNormal(const Rps3Geometry& geometry) {
   return (l[1].s - l[0].s).cross(l[2].s - l[0].s).normalized();
 }
 
-namespace {
-
-double Positive(const ModelNode& node, const char* key) {
-  const ModelNode value = node.Child(key);
-  const double x = value.AsNumber();
-  if (!(x > 0.0)) value.Fail(fmt::format("must be positive (metres), is {}", x));
-  return x;
-}
-
-Eigen::Vector3d UnitVector(const ModelNode& node, const char* key) {
-  const ModelNode value = node.Child(key);
-  const Eigen::Vector3d v = value.AsVector3();
-  const double norm = v.norm();
-  if (!(std::abs(norm - 1.0) <= 1e-6)) {
-    value.Fail(fmt::format("must be a unit vector, has norm {:.9g}", norm));
-  }
-  return v / norm;
-}
-
-}  // namespace
-
 Rps3Design ReadDesign(const ModelNode& nominal) {
   Rps3Design design;
-  design.base_radius = Positive(nominal, "base_radius");
-  design.platform_radius = Positive(nominal, "platform_radius");
-  design.home_leg_length = Positive(nominal, "home_leg_length");
+  design.base_radius = nominal.PositiveNumber("base_radius");
+  design.platform_radius = nominal.PositiveNumber("platform_radius");
+  design.home_leg_length = nominal.PositiveNumber("home_leg_length");
   const double gap = std::abs(design.base_radius - design.platform_radius);
   if (!(design.home_leg_length > gap)) {
     nominal.Child("home_leg_length")
@@ -89,10 +68,10 @@ Rps3Geometry ReadGeometry(const ModelNode& identified) {
   for (int i = 0; i < 3; ++i) {
     const ModelNode node = limbs.Element(i);
     Rps3Limb& limb = geometry.limbs[i];
-    limb.n = UnitVector(node, "n");
+    limb.n = node.UnitVector3("n");
     limb.A = node.Vector3("A");
     limb.s = node.Vector3("s");
-    limb.L = Positive(node, "L");
+    limb.L = node.PositiveNumber("L");
   }
   // The upward normals fix the working assembly mode; coincident or collinear joints have none.
   const auto& l = geometry.limbs;

@@ -3,11 +3,12 @@
 #include <fmt/format.h>
 
 #include "pkmcal/constraints/point_on_sphere.h"
+#include "pkmcal/framework/plan_building.h"
 
 namespace pkmcal::ups6 {
 namespace {
 
-std::string Block(int leg, const char* role) { return fmt::format("leg{}.{}", leg, role); }
+std::string Block(int leg, const char* role) { return ChainBlockName("leg", leg, role); }
 
 SubProblem LegSphereProblem(const ParameterStore& parameters, const MeasurementSet& data, int leg) {
   SubProblem part;
@@ -17,18 +18,9 @@ SubProblem LegSphereProblem(const ParameterStore& parameters, const MeasurementS
   const std::vector<std::string> names = {Block(leg, "b"), Block(leg, "a"), Block(leg, "L")};
   for (const std::string& name : names) part.blocks->Add(parameters.Get(name));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
-  std::vector<Pose> poses;
-  std::vector<double> inputs;
-  poses.reserve(data.rows.size());
-  inputs.reserve(data.rows.size());
-  for (const Measurement& m : data.rows) {
-    poses.push_back(m.pose);
-    inputs.push_back(m.inputs[leg - 1]);
-  }
-  std::vector<ParameterBlock*> blocks;
-  for (const std::string& name : names) blocks.push_back(&part.blocks->Get(name));
   part.problem->AddTermOnBlocks(
-      std::make_shared<PointOnGrowingSphere>(std::move(poses), std::move(inputs)), blocks);
+      std::make_shared<PointOnGrowingSphere>(MeasuredPoses(data), ActuatorInputs(data, leg)),
+      BlocksNamed(*part.blocks, names));
   for (const std::string& name : names) part.problem->SetFree(name);
   part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
     for (const std::string& name : names) out.Put(solved.Get(name));

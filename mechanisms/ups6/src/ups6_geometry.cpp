@@ -50,13 +50,6 @@ Eigen::Vector3d PlatformNormal(const Ups6Geometry& geometry) {
 
 namespace {
 
-double Positive(const ModelNode& node, const char* key, const char* unit = "metres") {
-  const ModelNode value = node.Child(key);
-  const double x = value.AsNumber();
-  if (!(x > 0.0)) value.Fail(fmt::format("must be positive ({}), is {}", unit, x));
-  return x;
-}
-
 double HalfAngle(const ModelNode& node, const char* key) {
   const ModelNode value = node.Child(key);
   const double x = value.AsNumber();
@@ -73,11 +66,11 @@ double HalfAngle(const ModelNode& node, const char* key) {
 
 Ups6Design ReadDesign(const ModelNode& nominal) {
   Ups6Design design;
-  design.base_radius = Positive(nominal, "base_radius");
+  design.base_radius = nominal.PositiveNumber("base_radius");
   design.base_half_angle = HalfAngle(nominal, "base_half_angle");
-  design.platform_radius = Positive(nominal, "platform_radius");
+  design.platform_radius = nominal.PositiveNumber("platform_radius");
   design.platform_half_angle = HalfAngle(nominal, "platform_half_angle");
-  design.home_height = Positive(nominal, "home_height");
+  design.home_height = nominal.PositiveNumber("home_height");
   return design;
 }
 
@@ -98,7 +91,7 @@ Ups6Geometry ReadGeometry(const ModelNode& identified) {
     Ups6Leg& leg = geometry.legs[k];
     leg.a = node.Vector3("a");
     leg.b = node.Vector3("b");
-    leg.L = Positive(node, "L");
+    leg.L = node.PositiveNumber("L");
   }
   // The upward normals fix the working assembly mode; collinear joints have none.
   const auto& l = geometry.legs;

@@ -38,6 +38,12 @@ class ModelNode {
 
   double Number(std::string_view key) const { return Child(key).AsNumber(); }
   Eigen::Vector3d Vector3(std::string_view key) const { return Child(key).AsVector3(); }
+  /// Child `key`, a number that must be > 0 (in `unit`): else InvalidValueError
+  /// "...: must be positive (metres), is -0.1".
+  double PositiveNumber(std::string_view key, std::string_view unit = "metres") const;
+  /// Child `key`, an array of 3 numbers whose norm is within 1e-6 of 1, returned normalised:
+  /// else InvalidValueError "...: must be a unit vector, has norm 1.5".
+  Eigen::Vector3d UnitVector3(std::string_view key) const;
 
   /// Throws InvalidValueError "FILE:LINE:COL: PATH: what" for this value.
   [[noreturn]] void Fail(const std::string& what) const;
