@@ -3,9 +3,11 @@
 #include <catch2/catch.hpp>
 
 #include "pkmcal/framework/least_squares_problem.h"
+#include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/framework/pose_error.h"
 #include "pkmcal/framework/simulation.h"
 #include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
+#include "pkmcal/plugins/nlopt_optimizer.h"
 #include "support/test_machines.h"
 
 using namespace pkmcal;
@@ -136,4 +138,22 @@ TEST_CASE("Methods benchmark on the seed's experiment", "[!benchmark]") {
   BENCHMARK("full-pose, Levenberg-Marquardt") {
     return RunCalibrationMethod("full-pose", nominal, data, lm).iterations;
   };
+}
+
+TEST_CASE("Optimizers benchmark: the two-step method with every registered optimizer",
+          "[!benchmark]") {
+  // The same case as `pkmcal bench --method two-step`; LD_MMA, LD_CCSAQ, LN_COBYLA and
+  // LN_SBPLX exhaust their budget (~0.3 s a run): run with --benchmark-samples 5.
+  const SimulatedExperiment experiment = Experiment(5e-6);
+  const auto data = std::make_shared<MeasurementSet>(experiment.identify);
+  const prs3::Prs3Mechanism nominal = Nominal();
+  OptimizerRegistry registry;
+  RegisterNativeOptimizers(registry);
+  RegisterNloptOptimizers(registry);
+  for (const std::string& name : registry.Names()) {
+    const std::unique_ptr<Optimizer> optimizer = registry.Create(name);
+    BENCHMARK("two-step, " + name) {
+      return RunCalibrationMethod("two-step", nominal, data, *optimizer).iterations;
+    };
+  }
 }
