@@ -31,6 +31,19 @@ methods=(--method two-step --method two-step+refine --method simultaneous --meth
 "$pk" bench --model nominal.json --data seed-id.csv --validate seed-val.csv --json --repeat 51 \
   "${methods[@]}" --optimizer gauss-newton --optimizer levenberg-marquardt \
   | python3 "$here/bench_tables.py" ratios
+if command -v valgrind >/dev/null; then
+  # Instructions executed per calibration: a machine-independent cross-check of the ratios.
+  echo
+  echo "Instructions per calibration (valgrind --tool=callgrind, inside RunCalibrationMethod, mean of 3 runs):"
+  echo
+  for c in two-step:gauss-newton two-step+refine:gauss-newton full-pose:levenberg-marquardt; do
+    valgrind --tool=callgrind --callgrind-out-file=cg.out \
+      --toggle-collect='pkmcal::RunCalibrationMethod*' "$pk" bench --model nominal.json \
+      --data seed-id.csv --validate seed-val.csv --json --repeat 3 --method "${c%%:*}" \
+      --optimizer "${c#*:}" >/dev/null 2>&1
+    echo "- ${c%%:*}, ${c#*:}: $(awk '/^summary:/ {printf "%.2f M", $2 / 3e6}' cg.out)"
+  done
+fi
 
 for levels in 3 6 10 22 47; do
   simulate "$levels" 5e-6 "n$levels"
