@@ -7,7 +7,12 @@
 namespace pkmcal {
 
 std::string ChainBlockName(std::string_view chain, int number, std::string_view role) {
-  return fmt::format("{}{}.{}", chain, number, role);
+  // Built by hand, not with fmt: plans name their blocks many times per calibration.
+  const std::string digits = std::to_string(number);
+  std::string name;
+  name.reserve(chain.size() + digits.size() + 1 + role.size());
+  name.append(chain).append(digits).append(1, '.').append(role);
+  return name;
 }
 
 std::vector<std::string> ChainBlockNames(std::string_view chain, int chains,
