@@ -117,6 +117,20 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                  part.summary.converged() ? "" : "  (" + part.summary.TerminationText() + ")");
     }
   }
+  // The seed's two steps fix each joint's position in step 1; below ~1000 rows the joint
+  // refinement still improves orientation markedly (docs/benchmarks.md: on 108 rows 6.7e-5
+  // -> 4.1e-5 rad against a 3.9e-5 floor; on 32 rows up to 5x). Say so where it applies.
+  if (!options.refine && data->rows.size() < 1000) {
+    CalibrationOptions refine;
+    refine.refine = true;
+    if (model.mechanism->MakeCalibrationPlan(data, refine)->stages().size() >
+        calibration.result.stages.size()) {
+      fmt::print(
+          "note: on {} rows the two steps alone leave the joint positions weakly determined; "
+          "--refine fits each limb jointly (docs/benchmarks.md)\n",
+          data->rows.size());
+    }
+  }
   fmt::print("wrote {}{}\n", options.out, report.empty() ? "" : " and " + options.report);
   return 0;
 }

@@ -659,6 +659,9 @@ for s in j['stages']:
 "
 expect_ok "calibrate: two-step on identify.csv" -- \
   "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$CAL" --report "$REPORT"
+grep -q "^note: on 108 rows .*--refine fits each limb jointly" "$OUT" \
+  && pass "calibrate: on 108 rows the two-step points to --refine" \
+  || fail "calibrate: on 108 rows the two-step points to --refine" "$(head -c 300 "$OUT")"
 expect_json "calibrate --report: the contract's keys, stages limb-planes and planar-linkages" "$REPORT_KEYS
 assert names == ['limb-planes', 'planar-linkages'], names" -- cat "$REPORT"
 expect_json "calibrate: the identified model validates near the noise floor" "
@@ -676,6 +679,9 @@ expect_json "calibrate --refine: three stages, the last limb-refinement" "$REPOR
 assert names == ['limb-planes', 'planar-linkages', 'limb-refinement'], names" \
   -- bash -c '"$0" calibrate --model "$1" --data "$2" --out "$3" --refine --report "$4" >/dev/null && cat "$4"' \
   "$PKMCAL" "$NOMINAL" "$DATA/identify.csv" "$WORK/ref.json" "$WORK/ref-report.json"
+run "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$WORK/r.json" --refine
+[ "$STATUS" = 0 ] && ! grep -q "^note:" "$OUT" \
+  && pass "calibrate --refine: no note" || fail "calibrate --refine: no note" "$(head -c 300 "$OUT")"
 for optimizer in levenberg-marquardt nlopt:LD_SLSQP; do
   expect_ok "calibrate --optimizer $optimizer" -- \
     "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$WORK/o.json" --optimizer "$optimizer"
