@@ -17,6 +17,7 @@ add_executable(pkmcal_tests
   framework/manifold_test.cpp
   framework/calibration_plan_test.cpp
   framework/plan_building_test.cpp
+  framework/normal_matrix_test.cpp
   framework/optimizer_conformance_test.cpp
   constraints/constraint_conformance_test.cpp
   mechanisms/prs3_kinematics_test.cpp
