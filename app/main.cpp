@@ -13,6 +13,9 @@
 #include <exception>
 #include <functional>
 #include <iostream>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "commands.h"
 #include "pkmcal/framework/error.h"
@@ -39,8 +42,26 @@ int Fail(int status, const std::string& message) {
 
 }  // namespace
 
+namespace {
+
+// glibc hands a freed block above 128 KiB back to the kernel at once, and trims the top of the
+// heap when it is free: every Jacobian a calibration allocates and frees (per evaluation of
+// the joint methods, per sub-problem of the staged ones) is then faulted in again page by
+// page. On a virtual machine that tripled the two-step's time at 5e4 poses and slowed the
+// full-pose baseline by a third at 108. A calibration's peak memory is small and short-lived:
+// keep freed memory in the process.
+void KeepFreedMemory() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace pkmcal;
+  KeepFreedMemory();
   CLI::App app{"pkmcal: geometric kinematic calibration of parallel kinematic machines"};
   app.require_subcommand(1);
   std::function<int(const MechanismRegistry&)> run;

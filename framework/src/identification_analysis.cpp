@@ -12,16 +12,16 @@ IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem,
   const bool full = detail == AnalysisDetail::kFull;
   IdentificationAnalysis analysis;
   if (full) analysis.parameter_names = problem.TangentNames();
-  Eigen::VectorXd r;
-  Eigen::MatrixXd J;
-  problem.Evaluate(&r, &J);
+  const LeastSquaresProblem::EvaluationRef evaluation = problem.EvaluateInPlace();
+  const Eigen::VectorXd& r = evaluation.residuals;
+  const Eigen::MatrixXd& J = evaluation.jacobian;
   const int m = static_cast<int>(J.rows()), n = static_cast<int>(J.cols());
   analysis.num_residuals = m;
   const double inf = std::numeric_limits<double>::infinity();
   if (n == 0) return analysis;
 
   // Singular values of J are the square roots of the normal matrix's eigenvalues.
-  const Eigen::MatrixXd normal = NormalMatrix(J);
+  const Eigen::MatrixXd& normal = problem.NormalMatrixInPlace();
   if (full) {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(normal, Eigen::EigenvaluesOnly);
     analysis.singular_values = raw.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();

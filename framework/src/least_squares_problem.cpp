@@ -106,6 +106,26 @@ void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* 
   cache_.has_jacobian = J != nullptr;
   cache_.residuals = *residuals;
   if (J) cache_.jacobian = *J;
+  ++cache_.generation;
+}
+
+LeastSquaresProblem::EvaluationRef LeastSquaresProblem::EvaluateInPlace() const {
+  if (!cache_.valid || !cache_.has_jacobian) {
+    EvaluateUncached(&cache_.residuals, &cache_.jacobian);
+    cache_.valid = true;
+    cache_.has_jacobian = true;
+    ++cache_.generation;
+  }
+  return {cache_.residuals, cache_.jacobian};
+}
+
+const Eigen::MatrixXd& LeastSquaresProblem::NormalMatrixInPlace() const {
+  const Eigen::MatrixXd& J = EvaluateInPlace().jacobian;
+  if (cache_.normal_generation != cache_.generation) {
+    cache_.normal = NormalMatrix(J);
+    cache_.normal_generation = cache_.generation;
+  }
+  return cache_.normal;
 }
 
 void LeastSquaresProblem::EvaluateUncached(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const {
@@ -220,8 +240,9 @@ Eigen::MatrixXd NormalMatrix(const Eigen::MatrixXd& J) {
     for (Eigen::Index i = j; i < n; ++i) {
       const Eigen::Index begin = std::max(first[i], first[j]), end = std::min(last[i], last[j]);
       normal(i, j) = normal(j, i) =
-          begin < end ? J.col(i).segment(begin, end - begin).dot(J.col(j).segment(begin, end - begin))
-                      : 0.0;
+          begin < end
+              ? J.col(i).segment(begin, end - begin).dot(J.col(j).segment(begin, end - begin))
+              : 0.0;
     }
   }
   return normal;

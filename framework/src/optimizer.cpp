@@ -71,17 +71,17 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
     summary.message = why;
     return summary;
   }
-  Eigen::VectorXd r;
-  Eigen::MatrixXd J;
-  problem.Evaluate(&r, &J);
+  // The problem's own residuals and Jacobian, by reference: each evaluation overwrites them.
+  const LeastSquaresProblem::EvaluationRef evaluation = problem.EvaluateInPlace();
   ++summary.evaluations;
-  double rms = Rms(r);
+  double rms = Rms(evaluation.residuals);
   summary.rms_history.push_back(rms);
   summary.termination = Termination::kMaxIterations;
   summary.message = "max-iterations";
   while (summary.iterations < options.max_iterations) {
     // Eqs. (11), (15): the full Gauss-Newton step, in the tangent space.
-    const Eigen::VectorXd step = -SolveNormal(NormalMatrix(J), J.transpose() * r);
+    const Eigen::VectorXd step = -SolveNormal(
+        problem.NormalMatrixInPlace(), evaluation.jacobian.transpose() * evaluation.residuals);
     if (!step.allFinite()) {
       summary.termination = Termination::kFailure;
       summary.message = "non-finite Gauss-Newton step";
@@ -89,9 +89,9 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
     }
     problem.Plus(step);
     ++summary.iterations;
-    problem.Evaluate(&r, &J);
+    problem.EvaluateInPlace();  // refreshes `evaluation`: the same storage, the new point
     ++summary.evaluations;
-    const double new_rms = Rms(r);
+    const double new_rms = Rms(evaluation.residuals);
     summary.rms_history.push_back(new_rms);
     if (!std::isfinite(new_rms)) {
       summary.termination = Termination::kFailure;

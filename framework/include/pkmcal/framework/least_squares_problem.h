@@ -6,6 +6,7 @@
 // current point.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -43,6 +44,18 @@ class LeastSquaresProblem {
   /// evaluation is remembered: asking again at the same point (no Plus or RestoreState since,
   /// no block changed through the store) costs a copy.
   void Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const;
+  /// The same evaluation, residuals and Jacobian, without the copies: references to the
+  /// problem's own storage, which every later EvaluateInPlace refreshes in place (the same
+  /// references then hold the new point's values) and Evaluate, Plus or RestoreState may
+  /// leave stale.
+  struct EvaluationRef {
+    const Eigen::VectorXd& residuals;
+    const Eigen::MatrixXd& jacobian;
+  };
+  EvaluationRef EvaluateInPlace() const;
+  /// NormalMatrix(J) of EvaluateInPlace()'s Jacobian at the current point, formed once per
+  /// point (the identification check before a solve and its first step share it).
+  const Eigen::MatrixXd& NormalMatrixInPlace() const;
   /// Forget the remembered evaluation (call after changing block values behind the problem's
   /// back, through the store).
   void Invalidate() const { cache_.valid = false; }
@@ -79,6 +92,9 @@ class LeastSquaresProblem {
     bool valid = false, has_jacobian = false;
     Eigen::VectorXd residuals;
     Eigen::MatrixXd jacobian;
+    // Each stored evaluation counts one generation; `normal` belongs to normal_generation's.
+    std::uint64_t normal_generation = 0, generation = 0;
+    Eigen::MatrixXd normal;
   };
   mutable Cache cache_;
   void EvaluateUncached(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const;
