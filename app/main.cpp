@@ -52,7 +52,7 @@ namespace {
 // keep freed memory in the process.
 void KeepFreedMemory() {
 #if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest on 64-bit; beyond it, mmap as before
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
 #endif
 }
