@@ -80,14 +80,16 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
     std::string failure;
   };
   std::vector<CaseRuns> runs(cases.size());
-  for (size_t k = 0; k < cases.size(); ++k) runs[k].optimizer = optimizers.Create(cases[k].optimizer);
+  for (size_t k = 0; k < cases.size(); ++k)
+    runs[k].optimizer = optimizers.Create(cases[k].optimizer);
   for (int round = 0; round < options.repeat; ++round) {
     for (size_t k = 0; k < cases.size(); ++k) {
       CaseRuns& run = runs[k];
       if (!run.failure.empty()) continue;
       const auto start = std::chrono::steady_clock::now();
       try {
-        run.result = RunCalibrationMethod(cases[k].method, *model.mechanism, identify, *run.optimizer);
+        run.result =
+            RunCalibrationMethod(cases[k].method, *model.mechanism, identify, *run.optimizer);
       } catch (const UsageError&) {
         throw;
       } catch (const std::exception& e) {
