@@ -168,13 +168,9 @@ MethodResult FromCalibration(const std::string& method, Calibration&& calibratio
       if (!part.summary.converged() && result.converged) {
         result.converged = false;
         // "max-iterations (limb-planes, limb 1; nlopt: NLOPT_MAXEVAL_REACHED (5) ...)"
-        std::string text = part.summary.DetailedTerminationText();
-        std::string detail;
-        if (const size_t open = text.find(" ("); open != std::string::npos && text.back() == ')') {
-          detail = "; " + text.substr(open + 2, text.size() - open - 3);
-          text.resize(open);
-        }
-        result.status = fmt::format("{} ({}, {}{})", text, stage.name, part.label, detail);
+        const std::string& detail = part.summary.detail;
+        result.status = fmt::format("{} ({}, {}{}{})", part.summary.TerminationText(), stage.name,
+                                    part.label, detail.empty() ? "" : "; ", detail);
       }
     }
   }
@@ -208,7 +204,9 @@ MethodResult SolveAllAtOnce(const std::string& method, const Mechanism& start,
   result.evaluations = summary.evaluations;
   result.final_rms = summary.final_rms();
   result.converged = summary.converged();
-  result.status = summary.DetailedTerminationText();
+  result.status = summary.detail.empty()
+                      ? summary.TerminationText()
+                      : fmt::format("{} ({})", summary.TerminationText(), summary.detail);
   result.identified = start.WithParameters(*parameters);
   return result;
 }

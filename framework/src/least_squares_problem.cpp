@@ -96,17 +96,19 @@ std::vector<std::string> LeastSquaresProblem::TangentNames() const {
 }
 
 void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const {
-  if (cache_.valid && (!J || cache_.has_jacobian)) {
-    *residuals = cache_.residuals;
-    if (J) *J = cache_.jacobian;
+  if (J) {
+    const EvaluationRef evaluation = EvaluateInPlace();
+    *residuals = evaluation.residuals;
+    *J = evaluation.jacobian;
     return;
   }
-  EvaluateUncached(residuals, J);
-  cache_.valid = true;
-  cache_.has_jacobian = J != nullptr;
-  cache_.residuals = *residuals;
-  if (J) cache_.jacobian = *J;
-  ++cache_.generation;
+  if (!cache_.valid) {  // residuals only: the remembered Jacobian, if any, is stale now
+    EvaluateUncached(&cache_.residuals, nullptr);
+    cache_.valid = true;
+    cache_.has_jacobian = false;
+    ++cache_.generation;
+  }
+  *residuals = cache_.residuals;
 }
 
 LeastSquaresProblem::EvaluationRef LeastSquaresProblem::EvaluateInPlace() const {

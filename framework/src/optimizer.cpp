@@ -20,13 +20,6 @@ std::string SolverSummary::TerminationText() const {
   return message;
 }
 
-std::string SolverSummary::DetailedTerminationText() const {
-  if (termination == Termination::kMaxIterations && message.rfind("max-iterations (", 0) == 0) {
-    return message;
-  }
-  return TerminationText();
-}
-
 bool Optimizer::CanSolve(const LeastSquaresProblem& problem, std::string* why) const {
   if (problem.TangentSize() == 0) {
     if (why) *why = "the problem has no free parameters";

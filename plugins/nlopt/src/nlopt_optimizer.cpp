@@ -447,10 +447,11 @@ SolverSummary NloptOptimizer::Solve(LeastSquaresProblem& problem,
   // shrinks its trust region to xtol while still descending).
   if (IsSuccess(last) || last == NLOPT_MAXEVAL_REACHED || last == NLOPT_MAXTIME_REACHED) {
     summary.termination = Termination::kMaxIterations;
-    summary.message = rounds > 0
-                          ? fmt::format("max-iterations (nlopt: {} in the last of {} rounds)",
-                                        ResultText(last), rounds)
-                          : "max-iterations";
+    if (rounds > 0) {
+      summary.detail = fmt::format("nlopt: {} in the last of {} rounds", ResultText(last), rounds);
+    }
+    summary.message =
+        summary.detail.empty() ? "max-iterations" : "max-iterations (" + summary.detail + ")";
   } else {
     summary.termination = Termination::kFailure;
     summary.message = fmt::format("nlopt: {}", ResultText(last));

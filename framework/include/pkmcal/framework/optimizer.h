@@ -28,7 +28,10 @@ enum class Termination {
 struct SolverSummary {
   std::string optimizer;
   Termination termination = Termination::kFailure;
-  std::string message;              ///< "converged", or what failed (backend codes included)
+  std::string message;  ///< "converged", or what failed (backend codes included)
+  /// The backend's own words on a stop short of convergence, where it has any: "nlopt:
+  /// NLOPT_MAXEVAL_REACHED (5) in the last of 50 rounds" (the bench's `status` carries it).
+  std::string detail;
   int iterations = 0;               ///< parameter updates taken
   int evaluations = 0;              ///< evaluations of the residuals
   std::vector<double> rms_history;  ///< RMS residual (m) at the start, then after each update
@@ -36,9 +39,6 @@ struct SolverSummary {
   double final_rms() const { return rms_history.empty() ? 0.0 : rms_history.back(); }
   /// "converged", "max-iterations" or "failed: ..." (the report's `termination`).
   std::string TerminationText() const;
-  /// TerminationText() with the backend's detail where it has one: "max-iterations (nlopt:
-  /// NLOPT_MAXEVAL_REACHED (5) in the last of 50 rounds)" (the bench's `status`).
-  std::string DetailedTerminationText() const;
 };
 
 class Optimizer {
