@@ -16,3 +16,7 @@ target_link_libraries(pkmcal PRIVATE
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json pkmcal_warnings)
 set_target_properties(pkmcal PROPERTIES ENABLE_EXPORTS ON)
 pkmcal_precompile_headers(pkmcal JSON)
+# One translation unit per batch of command sources: each instantiates much the same
+# nlohmann-json and fmt code, which a unity build compiles once per batch instead of once per
+# source (measured: 103 s of CPU for the nine sources alone, 45 s in two batches).
+set_target_properties(pkmcal PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
