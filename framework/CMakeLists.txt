@@ -6,6 +6,7 @@ add_library(pkmcal_framework
   src/rotation.cpp
   src/reflector_frame.cpp
   src/measurement_csv.cpp
+  src/inputs_csv.cpp
   src/measurement_import.cpp
   src/model_node.cpp
   src/model_file.cpp
@@ -25,6 +26,7 @@ add_library(pkmcal_framework
   src/calibration_plan.cpp
   src/calibration.cpp
   src/calibration_methods.cpp
+  src/cross_validation.cpp
   src/plan_building.cpp
   src/thread_pool.cpp
 )

@@ -26,6 +26,7 @@ add_executable(pkmcal_tests
   framework/thread_pool_start_failure_test.cpp
   framework/calibration_failure_test.cpp
   framework/calibration_methods_test.cpp
+  framework/cross_validation_test.cpp
   framework/manifold_test.cpp
   framework/calibration_plan_test.cpp
   framework/plan_building_test.cpp

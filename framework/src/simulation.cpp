@@ -152,15 +152,17 @@ SimulatedExperiment SimulateExperiment(const Mechanism& model, const ExperimentO
   }
   const Mechanism& machine = perturbed ? *perturbed : model;
   const int actuators = model.num_actuators();
-  experiment.all =
-      SimulateMeasurements(machine, InputGrid(actuators, options.levels, options.range),
-                           experiment.layout, options.noise_sigma, random);
+  const bool grid = options.inputs.empty();
+  experiment.all = SimulateMeasurements(
+      machine, grid ? InputGrid(actuators, options.levels, options.range) : options.inputs,
+      experiment.layout, options.noise_sigma, random);
   experiment.skipped = experiment.all.skipped;
   experiment.truth = machine.ReExpressed(BaseReflectorFrame(experiment.layout),
                                          PlatformReflectorFrame(experiment.layout));
   experiment.identify.source = experiment.validate.source = "simulation";
   for (size_t row = 0; row < experiment.all.data.rows.size(); ++row) {
-    const bool even = IsEvenGridCell(experiment.all.configuration[row], actuators, options.levels);
+    const bool even =
+        !grid || IsEvenGridCell(experiment.all.configuration[row], actuators, options.levels);
     (even ? experiment.identify : experiment.validate)
         .rows.push_back(experiment.all.data.rows[row]);
   }

@@ -76,6 +76,9 @@ struct ExperimentOptions {
   double perturb = 0.0;
   double reflector_height = 0.024;  ///< platform reflectors above the joints (m), if perturbed
   std::uint64_t seed = 1;
+  /// The configurations to measure instead of the grid (`simulate --inputs`); then `levels`
+  /// and `range` are unused and every row goes to `identify` (no checkerboard split).
+  std::vector<Eigen::VectorXd> inputs;
 };
 
 struct SimulatedExperiment {
@@ -87,7 +90,8 @@ struct SimulatedExperiment {
 };
 
 /// Draws, in this order from one seeded stream, the perturbed machine, the reflector layout
-/// and the tracker noise; measures the grid; splits it as a checkerboard.
+/// and the tracker noise; measures the grid (or options.inputs); splits a grid as a
+/// checkerboard. SimulationResult::configuration indexes the input list.
 SimulatedExperiment SimulateExperiment(const Mechanism& model, const ExperimentOptions& options);
 
 /// The same inputs measured without noise: FK of `machine` at each row's inputs (rows whose
