@@ -4,6 +4,7 @@ add_executable(pkmcal
   main.cpp
   command_support.cpp
   validate_command.cpp
+  validation_output.cpp
   kinematics_commands.cpp
   simulate_command.cpp
   calibrate_command.cpp

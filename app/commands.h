@@ -12,6 +12,7 @@ namespace pkmcal::app {
 struct ValidateOptions {
   std::string model, data;
   bool json = false;
+  bool rows = false;  // with json: the per-row errors
 };
 int RunValidate(const MechanismRegistry& registry, const ValidateOptions& options);
 
@@ -33,6 +34,7 @@ namespace pkmcal::app {
 
 struct SimulateOptions {
   std::string model, out, split_out, truth_out, form = "pose";
+  std::string inputs;  // an inputs file to simulate at instead of the grid
   int grid = 6;
   double range = -1.0;  // < 0: the mechanism's default
   double noise = 0.0, perturb = 0.0;

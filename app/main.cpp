@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
   validate_cmd->add_option("--model", validate.model, "Model file (JSON)")->required();
   validate_cmd->add_option("--data", validate.data, "Measurement file (CSV)")->required();
   validate_cmd->add_flag("--json", validate.json, "One JSON object on stdout");
+  validate_cmd
+      ->add_flag("--rows", validate.rows, "With --json: the errors of every row, in file order")
+      ->needs("--json");
   validate_cmd->callback(
       [&] { run = [&](const auto& r) { return app::RunValidate(r, validate); }; });
 
@@ -133,6 +136,13 @@ int main(int argc, char** argv) {
                       "Write the true machine in the data's frames (model file)");
   sim_cmd->add_option("--split-out", simulate.split_out,
                       "Checkerboard split: odd grid cells here, even ones in --out");
+  sim_cmd
+      ->add_option("--inputs", simulate.inputs,
+                   "Simulate at the rows of this inputs file (id, q1..qN), keeping their ids, "
+                   "instead of a grid")
+      ->excludes("--grid")
+      ->excludes("--range")
+      ->excludes("--split-out");
   sim_cmd->add_option("--seed", simulate.seed, "Seed of every random draw")
       ->check(app::WholeNumberIn(0, std::numeric_limits<unsigned long long>::max()))
       ->capture_default_str();

@@ -6,6 +6,7 @@
 #include "commands.h"
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/inputs_csv.h"
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/simulation.h"
 
@@ -26,14 +27,18 @@ int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& option
   if (!(options.noise >= 0.0)) throw UsageError("--noise: must be >= 0 (metres)");
   if (!(options.perturb >= 0.0)) throw UsageError("--perturb: must be >= 0 (metres)");
   // Outputs that cannot be written, or clash with each other or an input, fail before any work.
-  const std::vector<std::string> inputs = CommandInputs(registry, {options.model});
+  const std::vector<std::string> inputs = CommandInputs(registry, {options.model, options.inputs});
   CheckOutputs({options.out, options.split_out, options.truth_out}, inputs);
   const LoadedModel model = LoadModel(registry, options.model);
   const MechanismType& type = registry.Find(model.mechanism->name());
   const double range = options.range >= 0.0 ? options.range : type.default_input_range;
   const int actuators = model.mechanism->num_actuators();
-  const double configurations = std::pow(options.grid, actuators);
-  if (configurations > 2e6) {
+  // --inputs: the configurations of an inputs file instead of the grid.
+  std::vector<InputRow> input_rows;
+  if (!options.inputs.empty()) input_rows = ReadInputsCsv(options.inputs, actuators);
+  const double configurations = input_rows.empty() ? std::pow(options.grid, actuators)
+                                                   : static_cast<double>(input_rows.size());
+  if (input_rows.empty() && configurations > 2e6) {
     throw UsageError(
         fmt::format("--grid {}: {} configurations is more than 2e6", options.grid, configurations));
   }
@@ -45,15 +50,30 @@ int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& option
   experiment_options.perturb = options.perturb;
   experiment_options.reflector_height = kReflectorHeight;
   experiment_options.seed = options.seed;
+  for (const InputRow& row : input_rows) experiment_options.inputs.push_back(row.inputs);
   SimulatedExperiment experiment = SimulateExperiment(*model.mechanism, experiment_options);
+  if (!input_rows.empty()) {  // the inputs file's ids, not the simulator's
+    for (size_t row = 0; row < experiment.all.data.rows.size(); ++row) {
+      const auto k = static_cast<size_t>(experiment.all.configuration[row]);
+      experiment.all.data.rows[row].id = experiment.identify.rows[row].id = input_rows[k].id;
+    }
+  }
   const MeasurementForm form =
       options.form == "points" ? MeasurementForm::kPoints : MeasurementForm::kPose;
 
-  std::vector<std::string> comments = {fmt::format(
-      "pkmcal simulate: {} from {}, grid {} levels x {} actuators over +-{} m, noise {} m, "
-      "perturb {} m, seed {}",
-      model.mechanism->name(), Printable(options.model, options.model.size()), options.grid,
-      actuators, range, options.noise, options.perturb, options.seed)};
+  std::vector<std::string> comments = {
+      input_rows.empty()
+          ? fmt::format(
+                "pkmcal simulate: {} from {}, grid {} levels x {} actuators over +-{} m, noise "
+                "{} m, perturb {} m, seed {}",
+                model.mechanism->name(), Printable(options.model, options.model.size()),
+                options.grid, actuators, range, options.noise, options.perturb, options.seed)
+          : fmt::format(
+                "pkmcal simulate: {} from {}, at the {} rows of {}, noise {} m, perturb {} m, "
+                "seed {}",
+                model.mechanism->name(), Printable(options.model, options.model.size()),
+                input_rows.size(), Printable(options.inputs, options.inputs.size()), options.noise,
+                options.perturb, options.seed)};
   if (experiment.skipped > 0) {
     comments.push_back(fmt::format("skipped {} unreachable configurations", experiment.skipped));
     std::fprintf(stderr, "pkmcal simulate: skipped %d unreachable configurations of %.0f\n",
