@@ -71,7 +71,8 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   auto data = std::make_shared<MeasurementSet>(
       ReadMeasurementCsv(options.data, model.mechanism->num_actuators()));
   CalibrationOptions calibration_options;
-  calibration_options.refine = options.refine;
+  // The whole plan unless --seed-only (--refine changes nothing).
+  calibration_options.refine = !options.seed_only;
   if (options.threads < 1 || options.threads > kMaxThreads) {
     throw UsageError(fmt::format("--threads: {} is outside [1, {}]", options.threads, kMaxThreads));
   }
@@ -122,7 +123,8 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   provenance.Set("data", Printable(options.data, options.data.size()));
   provenance.Set("rows", static_cast<double>(data->rows.size()));
   provenance.Set("optimizer", optimizer->Name());
-  provenance.Set("refine", options.refine ? "yes" : "no");
+  provenance.Set("refine", calibration_options.refine ? "yes" : "no");
+  provenance.Set("plan", options.seed_only ? "seed-only" : "whole");
   const ModelFile out = model.file.WithIdentified(std::move(identified))
                             .WithExtra("calibration", std::move(provenance));
   std::string report;
@@ -143,20 +145,6 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                  part.summary.iterations, part.summary.rms_history.front(),
                  part.summary.final_rms(), part.analysis.condition,
                  part.summary.converged() ? "" : "  (" + part.summary.TerminationText() + ")");
-    }
-  }
-  // The seed's two steps fix each joint's position in step 1; below ~1000 rows the joint
-  // refinement still improves orientation markedly (docs/benchmarks.md: on 108 rows 6.7e-5
-  // -> 4.1e-5 rad against a 3.9e-5 floor; on 32 rows up to 5x). Say so where it applies.
-  if (!options.refine && data->rows.size() < 1000) {
-    CalibrationOptions refine;
-    refine.refine = true;
-    if (model.mechanism->MakeCalibrationPlan(data, refine)->stages().size() >
-        calibration.result.stages.size()) {
-      fmt::print(
-          "note: on {} rows the two steps alone leave the joint positions weakly determined; "
-          "--refine fits each limb jointly (docs/benchmarks.md)\n",
-          data->rows.size());
     }
   }
   fmt::print("wrote {}{}\n", options.out, report.empty() ? "" : " and " + options.report);

@@ -57,7 +57,8 @@ namespace pkmcal::app {
 
 struct CalibrateOptions {
   std::string model, data, out, report, optimizer = "gauss-newton";
-  bool refine = false;
+  bool refine = false;            // accepted, changes nothing: the whole plan runs by default
+  bool seed_only = false;         // the seed's staged steps alone (CalibrationOptions::refine off)
   bool keep_unconverged = false;  // write the model of a calibration that is not sound
   int threads = 1;
 };

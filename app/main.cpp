@@ -150,7 +150,7 @@ int main(int argc, char** argv) {
 
   app::CalibrateOptions calibrate;
   CLI::App* cal_cmd = app.add_subcommand(
-      "calibrate", "Identify the machine's geometry from measurements (the staged plan)");
+      "calibrate", "Identify the machine's geometry from measurements (the whole plan)");
   cal_cmd->add_option("--model", calibrate.model, "Model file to start from (JSON)")->required();
   cal_cmd->add_option("--data", calibrate.data, "Measurement file (CSV)")->required();
   cal_cmd->add_option("--out", calibrate.out, "Identified model file to write (JSON)")->required();
@@ -158,8 +158,11 @@ int main(int argc, char** argv) {
       ->add_option("--optimizer", calibrate.optimizer,
                    "gauss-newton, levenberg-marquardt or nlopt:ALGORITHM")
       ->capture_default_str();
+  cal_cmd->add_flag("--seed-only", calibrate.seed_only,
+                    "Run the seed's staged steps alone, without the joint refinement stage");
   cal_cmd->add_flag("--refine", calibrate.refine,
-                    "Add the joint refinement stage (all parameters of each limb at once)");
+                    "Accepted and changes nothing: the whole plan, refinement included, runs "
+                    "by default");
   cal_cmd->add_option("--report", calibrate.report, "Write the calibration report (JSON)");
   cal_cmd
       ->add_option("--threads", calibrate.threads,

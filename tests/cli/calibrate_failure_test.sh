@@ -169,11 +169,14 @@ expect_fail 1 "calibrate: a sub-problem stopped at max-iterations is a failure n
   "$PKMCAL" calibrate --model "$NOMINAL" --data "$F" --out "$WORK/x2.json" --report "$WORK/x2.r.json"
 expect_absent "calibrate: nothing written for the unconverged calibration" "$WORK/x2.json" \
   "$WORK/x2.r.json"
-expect_fail 1 "calibrate --refine: the same, at the same stage (no later stage blames the data)" \
+expect_fail 1 "calibrate --seed-only: the same, at the same stage (no later stage blames the data)" \
   "^pkmcal: error: stage 'planar-linkages', limb [1-3]: gauss-newton did not converge" \
   "!do not determine" -- \
-  "$PKMCAL" calibrate --model "$NOMINAL" --data "$F" --out "$WORK/x2.json" --refine
-run "$PKMCAL" calibrate --model "$NOMINAL" --data "$F" --out "$WORK/x2.json" --keep-unconverged
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$F" --out "$WORK/x2.json" --seed-only
+# --seed-only: with the whole plan the refinement stage, started from the unconverged linkage,
+# refuses its data (the linkage parameters undetermined there), exit 1, naming that stage.
+run "$PKMCAL" calibrate --model "$NOMINAL" --data "$F" --out "$WORK/x2.json" --keep-unconverged \
+  --seed-only
 if [ "$STATUS" -eq 0 ] && [ -s "$WORK/x2.json" ] &&
   grep -q "^pkmcal: warning: stage 'planar-linkages', limb [1-3]: .*kept$" "$ERR" &&
   grep -q "^pkmcal: warning: the identified model fails forward kinematics on .*$(re "$F"):$L: row '$FIRST'" "$ERR"; then
@@ -191,12 +194,12 @@ edit_rows "$VAL" "$SHIFTED_VAL" "row['z'] = repr(float(row['z']) + 1.0)"
 run "$PKMCAL" validate --model "$TRUTH" --data "$VAL" --json
 [ "$STATUS" -eq 0 ] || { fail "validate the true machine" "exit $STATUS: $(stderr_text)"; }
 FLOOR=$(mean_position "$OUT")
-for refine in "" "--refine"; do
+for plan in "" "--seed-only"; do
   for optimizer in gauss-newton; do
-    name="calibrate $refine --optimizer $optimizer on data 1 m off in z"
-    model=$WORK/z1_${optimizer}${refine}.json
+    name="calibrate $plan --optimizer $optimizer on data 1 m off in z"
+    model=$WORK/z1_${optimizer}${plan}.json
     run "$PKMCAL" calibrate --model "$NOMINAL" --data "$SHIFTED" --out "$model" \
-      --optimizer "$optimizer" $refine
+      --optimizer "$optimizer" $plan
     if [ "$STATUS" -ne 0 ]; then
       fail "$name: exit 0" "exit $STATUS; stderr: $(stderr_text)"
       continue
@@ -204,10 +207,10 @@ for refine in "" "--refine"; do
     pass "$name: exit 0"
     run "$PKMCAL" validate --model "$model" --data "$SHIFTED_VAL" --json
     mean=$(mean_position "$OUT")
-    # The bounds of tests/plugins/mechanism_workflow_test.sh: 1.5x the floor with the joint
-    # refinement, 2.5x for the two steps alone.
-    limit=2.5
-    [ -n "$refine" ] && limit=1.5
+    # The bounds of tests/plugins/mechanism_workflow_test.sh: 1.5x the floor with the whole
+    # plan (the default), 2.5x for the two steps alone (--seed-only).
+    limit=1.5
+    [ -n "$plan" ] && limit=2.5
     if [ "$STATUS" -eq 0 ] && ratio_at_most "$mean" "$FLOOR" "$limit"; then
       pass "$name: held-out mean position error $mean <= ${limit}x the floor $FLOOR"
     else
@@ -231,9 +234,9 @@ F=$WORK/z1e200.csv
 edit_rows "$ID" "$F" "if k == 10: row['z'] = '-1e200'"
 TENTH=$(awk -F, '!/^#/ && $1 != "id" { n++; if (n == 10) { print $1; exit } }' "$F")
 L=$(line_of "$F" "$TENTH")
-expect_fail 1 "calibrate --refine: a -1e200 z names its row ('$TENTH', line $L)" \
+expect_fail 1 "calibrate: a -1e200 z names its row ('$TENTH', line $L)" \
   "^pkmcal: error: $(re "$F"):$L: row '$TENTH'" "!\(\)" -- \
-  "$PKMCAL" calibrate --model "$NOMINAL" --data "$F" --out "$WORK/z1e200.json" --refine
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$F" --out "$WORK/z1e200.json"
 
 # ---------------------------------------------------------------------------------------------
 # 11. Strict numbers: one sign at most, finite, the whole token; negative values refused.

@@ -635,13 +635,16 @@ for s in j['stages']:
         assert all(v > 0 for v in l['singular_values']) and l['condition'] >= 1
         assert all(all(x > 0 for x in v) for v in l['std_dev'].values()), l['std_dev']
 "
-expect_ok "calibrate: two-step on identify.csv" -- \
+expect_ok "calibrate: the whole plan on identify.csv" -- \
   "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$CAL" --report "$REPORT"
-grep -q "^note: on 108 rows .*--refine fits each limb jointly" "$OUT" \
-  && pass "calibrate: on 108 rows the two-step points to --refine" \
-  || fail "calibrate: on 108 rows the two-step points to --refine" "$(head -c 300 "$OUT")"
-expect_json "calibrate --report: the contract's keys, stages limb-planes and planar-linkages" "$REPORT_KEYS
-assert names == ['limb-planes', 'planar-linkages'], names" -- cat "$REPORT"
+grep -q "^note:" "$OUT" \
+  && fail "calibrate: no small-data note" "$(head -c 300 "$OUT")" \
+  || pass "calibrate: no small-data note"
+expect_json "calibrate --report: the contract's keys, the whole plan: limb-planes, planar-linkages, limb-refinement" "$REPORT_KEYS
+assert names == ['limb-planes', 'planar-linkages', 'limb-refinement'], names" -- cat "$REPORT"
+expect_json "calibrate: the model records the plan that ran" "
+c = j['calibration']
+assert c['plan'] == 'whole' and c['refine'] == 'yes', c" -- cat "$CAL"
 # Near the noise floor: below 1e-4 m (the contract's order of magnitude), and within 1.5x the
 # floor of validate.csv computed without pkmcal (the truth's errors: noisy poses against
 # validate_truth.csv, tests/cli/pose_floor.py). 1.5x: 108 identification rows fit 3 x 10 or so
@@ -664,17 +667,23 @@ for l in limbs:
     assert sorted(l) == ['Q', 'd', 'l', 'n', 'qhat', 's'], sorted(l)
     near(sum(x * x for x in l['n']), 1.0, 1e-12, 'n.n')
 assert j['nominal'] == json.load(open('$NOMINAL'))['nominal'], 'nominal changed'" -- cat "$CAL"
-# --refine, run once: its report (three stages) and its stdout (no note).
+# --refine is accepted and changes nothing: the same model and report, byte for byte.
 run "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$WORK/ref.json" \
   --refine --report "$WORK/ref-report.json"
-if [ "$STATUS" = 0 ] && ! grep -q "^note:" "$OUT"; then
-  pass "calibrate --refine: no note"
+if [ "$STATUS" = 0 ] && cmp -s "$CAL" "$WORK/ref.json" && cmp -s "$REPORT" "$WORK/ref-report.json"; then
+  pass "calibrate --refine: the default's model and report, byte for byte"
 else
-  fail "calibrate --refine: no note" "exit $STATUS; $(head -c 300 "$OUT") $(stderr_text)"
+  fail "calibrate --refine: the default's model and report" "exit $STATUS; $(stderr_text)"
 fi
-expect_json "calibrate --refine: three stages, the last limb-refinement" "$REPORT_KEYS
-assert names == ['limb-planes', 'planar-linkages', 'limb-refinement'], names" \
-  -- cat "$WORK/ref-report.json"
+# --seed-only: the seed's two steps alone, recorded in the model.
+run "$PKMCAL" calibrate --model "$NOMINAL" --data "$DATA/identify.csv" --out "$WORK/seed.json" \
+  --seed-only --report "$WORK/seed-report.json"
+[ "$STATUS" = 0 ] || fail "calibrate --seed-only" "exit $STATUS; $(stderr_text)"
+expect_json "calibrate --seed-only: stages limb-planes and planar-linkages" "$REPORT_KEYS
+assert names == ['limb-planes', 'planar-linkages'], names" -- cat "$WORK/seed-report.json"
+expect_json "calibrate --seed-only: the model records the plan that ran" "
+c = j['calibration']
+assert c['plan'] == 'seed-only' and c['refine'] == 'no', c" -- cat "$WORK/seed.json"
 local optimizer
 for optimizer in levenberg-marquardt nlopt:LD_SLSQP; do
   expect_ok "calibrate --optimizer $optimizer" -- \

@@ -19,11 +19,13 @@
 # that floor (interface.md: "validating M on it gives the noise floor"); the floor must match
 # its Monte Carlo expectation for 5 um of noise on each reflector coordinate; and the nominal
 # machine's error is the size of the manufacturing errors.
-#   - calibrate --refine: mean position and orientation error <= 1.5x the floor, every seed;
-#   - calibrate (the two-step plan alone): mean position error <= 2.5x the floor. The seed's
-#     two steps are not statistically efficient on 32 rows (docs/benchmarks.md, "Small data
-#     sets"): the bound is the worst of 40 seeds of the 3-RPS (2.23x) with margin; the
-#     orientation ratio (up to ~5x here) is printed, not bounded.
+#   - calibrate (the default: the mechanism's whole plan, its joint refinement stage included):
+#     mean position and orientation error <= 1.5x the floor, every seed;
+#   - calibrate --refine (accepted, changes nothing): the same model file, byte for byte;
+#   - calibrate --seed-only (the seed's staged steps alone): mean position error <= 2.5x the
+#     floor. The seed's two steps are not statistically efficient on 32 rows
+#     (docs/benchmarks.md, "Small data sets"): the bound is the worst of 40 seeds of the 3-RPS
+#     (2.23x) with margin; the orientation ratio (up to ~5x here) is printed, not bounded.
 #   - both at least 30x better than the nominal machine.
 # Prints "PASS name" or "FAIL name: details" per check, then "N passed, M failed".
 
@@ -128,14 +130,14 @@ print(f\"position {j['realised_position_m']:.3e} m (expected {j['expected_positi
     fail "$name: the true machine validates to the independent noise floor" "$message"
   fi
 
-  for plan in refine two-step; do
+  for plan in default seed-only; do
     flag=()
-    limit=2.5
-    orientation_limit=1e9  # printed only
-    if [ "$plan" = refine ]; then
-      flag=(--refine)
-      limit=1.5
-      orientation_limit=1.5
+    limit=1.5
+    orientation_limit=1.5
+    if [ "$plan" = seed-only ]; then
+      flag+=(--seed-only)
+      limit=2.5
+      orientation_limit=1e9  # printed only
     fi
     run pk calibrate --model "$d/nominal.json" --data "$d/id.csv" --out "$d/$plan.json" "${flag[@]}"
     if [ "$STATUS" -ne 0 ]; then
@@ -162,6 +164,14 @@ print(text)" 2>&1); then
       fail "$name, $plan" "$message (limit ${limit}x)"
     fi
   done
+  # --refine is still accepted and changes nothing.
+  run pk calibrate --model "$d/nominal.json" --data "$d/id.csv" --out "$d/refine.json" --refine
+  if [ "$STATUS" -eq 0 ] && cmp -s "$d/refine.json" "$d/default.json"; then
+    pass "$name: calibrate --refine writes the default's model, byte for byte"
+  else
+    fail "$name: calibrate --refine writes the default's model, byte for byte" \
+      "exit $STATUS; $(stderr_text)"
+  fi
 done
 
 finish

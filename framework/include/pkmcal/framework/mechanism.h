@@ -25,7 +25,8 @@ struct MeasurementSet;
 
 /// What a calibration identifies, beyond the mechanism's own stages.
 struct CalibrationOptions {
-  /// Adds the mechanism's joint refinement stage, if it declares one (`calibrate --refine`).
+  /// Adds the mechanism's joint refinement stage, if it declares one (`calibrate` sets it
+  /// unless `--seed-only`).
   bool refine = false;
 };
 
