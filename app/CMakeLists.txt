@@ -8,6 +8,7 @@ add_executable(pkmcal
   kinematics_commands.cpp
   simulate_command.cpp
   calibrate_command.cpp
+  held_out_errors.cpp
   bench_command.cpp
   plugins_command.cpp
   import_command.cpp

@@ -6,6 +6,7 @@
 
 #include "command_support.h"
 #include "commands.h"
+#include "held_out_errors.h"
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/error.h"
@@ -65,11 +66,18 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   // A bad optimizer name is a usage error before any file is read or written.
   const std::unique_ptr<Optimizer> optimizer = optimizers.Create(options.optimizer);
   // Outputs that cannot be written, or clash with each other or an input, fail before the fit.
-  const std::vector<std::string> inputs = CommandInputs(mechanisms, {options.model, options.data});
+  const std::vector<std::string> inputs =
+      CommandInputs(mechanisms, {options.model, options.data, options.validate});
   CheckOutputs({options.out, options.report}, inputs);
   const LoadedModel model = LoadModel(mechanisms, options.model);
   auto data = std::make_shared<MeasurementSet>(
       ReadMeasurementCsv(options.data, model.mechanism->num_actuators()));
+  // A bad held-out file or fold count fails before the fit.
+  std::optional<MeasurementSet> held_out;
+  if (!options.validate.empty()) {
+    held_out = ReadMeasurementCsv(options.validate, model.mechanism->num_actuators());
+  }
+  CheckCrossValidationFolds(options.cross_validate, data->rows.size());
   CalibrationOptions calibration_options;
   // The whole plan unless --seed-only (--refine changes nothing).
   calibration_options.refine = !options.seed_only;
@@ -85,14 +93,16 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
     pool = std::make_unique<ThreadPool>(options.threads - 1);  // the caller works too
     run_options.pool = pool.get();
   }
-  const Calibration calibration = [&] {
+  auto calibrate = [&](std::shared_ptr<const MeasurementSet> rows) {
     try {
-      return Calibrate(*model.mechanism, data, *optimizer, calibration_options, run_options);
+      return Calibrate(*model.mechanism, std::move(rows), *optimizer, calibration_options,
+                       run_options);
     } catch (const ConvergenceError& e) {
       throw ConvergenceError(std::string(e.what()) +
                              " (--keep-unconverged writes the model all the same)");
     }
-  }();
+  };
+  const Calibration calibration = calibrate(data);
 
   // A failed sub-problem (non-finite values) leaves no model to write, kept or not.
   for (const StageReport& stage : calibration.result.stages) {
@@ -117,6 +127,10 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
     std::fprintf(stderr, "pkmcal: warning: %s; kept\n", fault.c_str());
   }
 
+  // Held-out errors: of the identified model on --validate's rows, and the K-fold estimate.
+  const HeldOutErrors held_out_errors =
+      EstimateHeldOutErrors(*calibration.identified, *data, held_out, options, calibrate);
+
   ModelWriter identified;
   calibration.identified->WriteIdentified(identified);
   ModelWriter provenance;
@@ -129,9 +143,10 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                             .WithExtra("calibration", std::move(provenance));
   std::string report;
   if (!options.report.empty()) {
-    report =
-        OutputJson(ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result), 2) +
-        "\n";
+    nlohmann::json json =
+        ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result);
+    AddHeldOutErrors(held_out_errors, json);
+    report = OutputJson(json, 2) + "\n";
   }
   WriteOutputs({{options.out, out.Format()}, {options.report, report}}, inputs);
 
@@ -147,6 +162,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                  part.summary.converged() ? "" : "  (" + part.summary.TerminationText() + ")");
     }
   }
+  PrintHeldOutErrors(held_out_errors, options);
   fmt::print("wrote {}{}\n", options.out, report.empty() ? "" : " and " + options.report);
   return 0;
 }

@@ -59,6 +59,8 @@ struct CalibrateOptions {
   std::string model, data, out, report, optimizer = "gauss-newton";
   bool refine = false;            // accepted, changes nothing: the whole plan runs by default
   bool seed_only = false;         // the seed's staged steps alone (CalibrationOptions::refine off)
+  std::string validate;           // a held-out measurement file to validate the model on
+  int cross_validate = 0;         // K-fold cross-validation (0: none)
   bool keep_unconverged = false;  // write the model of a calibration that is not sound
   int threads = 1;
 };

@@ -163,6 +163,14 @@ int main(int argc, char** argv) {
   cal_cmd->add_flag("--refine", calibrate.refine,
                     "Accepted and changes nothing: the whole plan, refinement included, runs "
                     "by default");
+  cal_cmd->add_option("--validate", calibrate.validate,
+                      "Held-out measurements (CSV): their errors in the report and on stdout");
+  cal_cmd
+      ->add_option("--cross-validate", calibrate.cross_validate,
+                   "K-fold cross-validation (row i in fold i mod K): the estimated held-out "
+                   "errors in the report and on stdout")
+      ->check(app::WholeNumberIn(2, 1000000000))
+      ->type_name("K");
   cal_cmd->add_option("--report", calibrate.report, "Write the calibration report (JSON)");
   cal_cmd
       ->add_option("--threads", calibrate.threads,

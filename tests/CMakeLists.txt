@@ -62,6 +62,12 @@ foreach(section csv model usage kinematics calibrate simulate bench)
             ${PROJECT_SOURCE_DIR}/examples/data ${section})
   set_tests_properties(cli.${section} PROPERTIES LABELS cli)
 endforeach()
+# Held-out errors: validate --json --rows, calibrate --validate and --cross-validate, inputs
+# files (simulate --inputs).
+add_test(NAME cli.held_out
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/held_out_test.sh $<TARGET_FILE:pkmcal>
+          ${PROJECT_SOURCE_DIR}/examples/data)
+set_tests_properties(cli.held_out PROPERTIES LABELS cli)
 # `pkmcal import` (docs/import-map.md) on the real example and on bad maps and values.
 add_test(NAME cli.import
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_test.sh $<TARGET_FILE:pkmcal>

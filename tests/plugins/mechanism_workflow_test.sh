@@ -27,6 +27,8 @@
 #     (docs/benchmarks.md, "Small data sets"): the bound is the worst of 40 seeds of the 3-RPS
 #     (2.23x) with margin; the orientation ratio (up to ~5x here) is printed, not bounded.
 #   - both at least 30x better than the nominal machine.
+#   - calibrate --validate on the held-out file reports the errors the separate validate run
+#     of the written model gives (1e-9 relative: the model file's 17 digits).
 # Prints "PASS name" or "FAIL name: details" per check, then "N passed, M failed".
 
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -131,7 +133,7 @@ print(f\"position {j['realised_position_m']:.3e} m (expected {j['expected_positi
   fi
 
   for plan in default seed-only; do
-    flag=()
+    flag=(--validate "$d/val.csv" --report "$d/$plan-report.json")
     limit=1.5
     orientation_limit=1.5
     if [ "$plan" = seed-only ]; then
@@ -162,6 +164,16 @@ print(text)" 2>&1); then
       pass "$name, $plan: $message (limit ${limit}x)"
     else
       fail "$name, $plan" "$message (limit ${limit}x)"
+    fi
+    if message=$(json_holds "$OUT" "
+r = json.load(open('$d/$plan-report.json'))['validation']
+assert r['poses'] == j['poses'] and r['fk_failures'] == j['fk_failures'], (r, j)
+for key in ('position_error_m', 'orientation_error_rad', 'euler_error_rad'):
+    for s in ('mean', 'rms', 'max'):
+        near(r[key][s], j[key][s], 1e-9 * j[key][s] + 1e-15, f'validation.{key}.{s}')" 2>&1); then
+      pass "$name, $plan: calibrate --validate reports the separate validate run's errors"
+    else
+      fail "$name, $plan: calibrate --validate reports the separate validate run's errors" "$message"
     fi
   done
   # --refine is still accepted and changes nothing.
