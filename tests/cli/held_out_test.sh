@@ -158,6 +158,13 @@ expect_fail 1 "calibrate --validate with a missing file: refused before the fit"
   "$PKMCAL" calibrate --model "$NOMINAL" --data "$ID" --out "$WORK/none.json" --validate "$WORK/far-bad.csv"
 [ ! -e "$WORK/none.json" ] && pass "calibrate --validate with a missing file writes nothing" \
   || fail "calibrate --validate with a missing file writes nothing" "none.json exists"
+# Every held-out row out of reach (q1 = 5 m): nothing to validate on, exit 1, nothing written.
+awk -F, -v OFS=, '/^#/ { print; next } header++ { $2 = 5 } { print }' "$VAL" >"$WORK/all-far.csv"
+expect_fail 1 "calibrate --validate: a file the model assembles none of is a failure, nothing written" \
+  "$(re "$WORK/all-far.csv")" "none of the 108 rows" -- \
+  "$PKMCAL" calibrate --model "$NOMINAL" --data "$ID" --out "$WORK/none.json" --validate "$WORK/all-far.csv"
+[ ! -e "$WORK/none.json" ] && pass "calibrate --validate on unreachable rows writes nothing" \
+  || fail "calibrate --validate on unreachable rows writes nothing" "none.json exists"
 expect_fail 1 "calibrate: --out onto the --validate file is refused" "input" -- \
   "$PKMCAL" calibrate --model "$NOMINAL" --data "$ID" --out "$WORK/far.csv" --validate "$WORK/far.csv"
 
