@@ -4,9 +4,11 @@ add_executable(pkmcal
   main.cpp
   command_support.cpp
   validate_command.cpp
+  validation_output.cpp
   kinematics_commands.cpp
   simulate_command.cpp
   calibrate_command.cpp
+  held_out_errors.cpp
   bench_command.cpp
   plugins_command.cpp
   import_command.cpp

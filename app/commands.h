@@ -12,6 +12,7 @@ namespace pkmcal::app {
 struct ValidateOptions {
   std::string model, data;
   bool json = false;
+  bool rows = false;  // with json: the per-row errors
 };
 int RunValidate(const MechanismRegistry& registry, const ValidateOptions& options);
 
@@ -33,6 +34,7 @@ namespace pkmcal::app {
 
 struct SimulateOptions {
   std::string model, out, split_out, truth_out, form = "pose";
+  std::string inputs;  // an inputs file to simulate at instead of the grid
   int grid = 6;
   double range = -1.0;  // < 0: the mechanism's default
   double noise = 0.0, perturb = 0.0;
@@ -55,7 +57,10 @@ namespace pkmcal::app {
 
 struct CalibrateOptions {
   std::string model, data, out, report, optimizer = "gauss-newton";
-  bool refine = false;
+  bool refine = false;            // accepted, changes nothing: the whole plan runs by default
+  bool seed_only = false;         // the seed's staged steps alone (CalibrationOptions::refine off)
+  std::string validate;           // a held-out measurement file to validate the model on
+  int cross_validate = 0;         // K-fold cross-validation (0: none)
   bool keep_unconverged = false;  // write the model of a calibration that is not sound
   int threads = 1;
 };

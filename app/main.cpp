@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
   validate_cmd->add_option("--model", validate.model, "Model file (JSON)")->required();
   validate_cmd->add_option("--data", validate.data, "Measurement file (CSV)")->required();
   validate_cmd->add_flag("--json", validate.json, "One JSON object on stdout");
+  validate_cmd
+      ->add_flag("--rows", validate.rows, "With --json: the errors of every row, in file order")
+      ->needs("--json");
   validate_cmd->callback(
       [&] { run = [&](const auto& r) { return app::RunValidate(r, validate); }; });
 
@@ -133,6 +136,13 @@ int main(int argc, char** argv) {
                       "Write the true machine in the data's frames (model file)");
   sim_cmd->add_option("--split-out", simulate.split_out,
                       "Checkerboard split: odd grid cells here, even ones in --out");
+  sim_cmd
+      ->add_option("--inputs", simulate.inputs,
+                   "Simulate at the rows of this inputs file (id, q1..qN), keeping their ids, "
+                   "instead of a grid")
+      ->excludes("--grid")
+      ->excludes("--range")
+      ->excludes("--split-out");
   sim_cmd->add_option("--seed", simulate.seed, "Seed of every random draw")
       ->check(app::WholeNumberIn(0, std::numeric_limits<unsigned long long>::max()))
       ->capture_default_str();
@@ -140,7 +150,7 @@ int main(int argc, char** argv) {
 
   app::CalibrateOptions calibrate;
   CLI::App* cal_cmd = app.add_subcommand(
-      "calibrate", "Identify the machine's geometry from measurements (the staged plan)");
+      "calibrate", "Identify the machine's geometry from measurements (the whole plan)");
   cal_cmd->add_option("--model", calibrate.model, "Model file to start from (JSON)")->required();
   cal_cmd->add_option("--data", calibrate.data, "Measurement file (CSV)")->required();
   cal_cmd->add_option("--out", calibrate.out, "Identified model file to write (JSON)")->required();
@@ -148,8 +158,19 @@ int main(int argc, char** argv) {
       ->add_option("--optimizer", calibrate.optimizer,
                    "gauss-newton, levenberg-marquardt or nlopt:ALGORITHM")
       ->capture_default_str();
+  cal_cmd->add_flag("--seed-only", calibrate.seed_only,
+                    "Run the seed's staged steps alone, without the joint refinement stage");
   cal_cmd->add_flag("--refine", calibrate.refine,
-                    "Add the joint refinement stage (all parameters of each limb at once)");
+                    "Accepted and changes nothing: the whole plan, refinement included, runs "
+                    "by default");
+  cal_cmd->add_option("--validate", calibrate.validate,
+                      "Held-out measurements (CSV): their errors in the report and on stdout");
+  cal_cmd
+      ->add_option("--cross-validate", calibrate.cross_validate,
+                   "K-fold cross-validation (row i in fold i mod K): the estimated held-out "
+                   "errors in the report and on stdout")
+      ->check(app::WholeNumberIn(2, 1000000000))
+      ->type_name("K");
   cal_cmd->add_option("--report", calibrate.report, "Write the calibration report (JSON)");
   cal_cmd
       ->add_option("--threads", calibrate.threads,

@@ -19,12 +19,16 @@
 # that floor (interface.md: "validating M on it gives the noise floor"); the floor must match
 # its Monte Carlo expectation for 5 um of noise on each reflector coordinate; and the nominal
 # machine's error is the size of the manufacturing errors.
-#   - calibrate --refine: mean position and orientation error <= 1.5x the floor, every seed;
-#   - calibrate (the two-step plan alone): mean position error <= 2.5x the floor. The seed's
-#     two steps are not statistically efficient on 32 rows (docs/benchmarks.md, "Small data
-#     sets"): the bound is the worst of 40 seeds of the 3-RPS (2.23x) with margin; the
-#     orientation ratio (up to ~5x here) is printed, not bounded.
+#   - calibrate (the default: the mechanism's whole plan, its joint refinement stage included):
+#     mean position and orientation error <= 1.5x the floor, every seed;
+#   - calibrate --refine (accepted, changes nothing): the same model file, byte for byte;
+#   - calibrate --seed-only (the seed's staged steps alone): mean position error <= 2.5x the
+#     floor. The seed's two steps are not statistically efficient on 32 rows
+#     (docs/benchmarks.md, "Small data sets"): the bound is the worst of 40 seeds of the 3-RPS
+#     (2.23x) with margin; the orientation ratio (up to ~5x here) is printed, not bounded.
 #   - both at least 30x better than the nominal machine.
+#   - calibrate --validate on the held-out file reports the errors the separate validate run
+#     of the written model gives (1e-9 relative: the model file's 17 digits).
 # Prints "PASS name" or "FAIL name: details" per check, then "N passed, M failed".
 
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -128,14 +132,14 @@ print(f\"position {j['realised_position_m']:.3e} m (expected {j['expected_positi
     fail "$name: the true machine validates to the independent noise floor" "$message"
   fi
 
-  for plan in refine two-step; do
-    flag=()
-    limit=2.5
-    orientation_limit=1e9  # printed only
-    if [ "$plan" = refine ]; then
-      flag=(--refine)
-      limit=1.5
-      orientation_limit=1.5
+  for plan in default seed-only; do
+    flag=(--validate "$d/val.csv" --report "$d/$plan-report.json")
+    limit=1.5
+    orientation_limit=1.5
+    if [ "$plan" = seed-only ]; then
+      flag+=(--seed-only)
+      limit=2.5
+      orientation_limit=1e9  # printed only
     fi
     run pk calibrate --model "$d/nominal.json" --data "$d/id.csv" --out "$d/$plan.json" "${flag[@]}"
     if [ "$STATUS" -ne 0 ]; then
@@ -161,7 +165,25 @@ print(text)" 2>&1); then
     else
       fail "$name, $plan" "$message (limit ${limit}x)"
     fi
+    if message=$(json_holds "$OUT" "
+r = json.load(open('$d/$plan-report.json'))['validation']
+assert r['poses'] == j['poses'] and r['fk_failures'] == j['fk_failures'], (r, j)
+for key in ('position_error_m', 'orientation_error_rad', 'euler_error_rad'):
+    for s in ('mean', 'rms', 'max'):
+        near(r[key][s], j[key][s], 1e-9 * j[key][s] + 1e-15, f'validation.{key}.{s}')" 2>&1); then
+      pass "$name, $plan: calibrate --validate reports the separate validate run's errors"
+    else
+      fail "$name, $plan: calibrate --validate reports the separate validate run's errors" "$message"
+    fi
   done
+  # --refine is still accepted and changes nothing.
+  run pk calibrate --model "$d/nominal.json" --data "$d/id.csv" --out "$d/refine.json" --refine
+  if [ "$STATUS" -eq 0 ] && cmp -s "$d/refine.json" "$d/default.json"; then
+    pass "$name: calibrate --refine writes the default's model, byte for byte"
+  else
+    fail "$name: calibrate --refine writes the default's model, byte for byte" \
+      "exit $STATUS; $(stderr_text)"
+  fi
 done
 
 finish
