@@ -72,6 +72,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
       ReadMeasurementCsv(options.data, model.mechanism->num_actuators()));
   CalibrationOptions calibration_options;
   calibration_options.refine = options.refine;
+  calibration_options.gains = options.gains;
   if (options.threads < 1 || options.threads > kMaxThreads) {
     throw UsageError(fmt::format("--threads: {} is outside [1, {}]", options.threads, kMaxThreads));
   }
@@ -123,6 +124,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   provenance.Set("rows", static_cast<double>(data->rows.size()));
   provenance.Set("optimizer", optimizer->Name());
   provenance.Set("refine", options.refine ? "yes" : "no");
+  if (options.gains) provenance.Set("gains", "identified");
   const ModelFile out = model.file.WithIdentified(std::move(identified))
                             .WithExtra("calibration", std::move(provenance));
   std::string report;
@@ -149,7 +151,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   // refinement still improves orientation markedly (docs/benchmarks.md: on 108 rows 6.7e-5
   // -> 4.1e-5 rad against a 3.9e-5 floor; on 32 rows up to 5x). Say so where it applies.
   if (!options.refine && data->rows.size() < 1000) {
-    CalibrationOptions refine;
+    CalibrationOptions refine = calibration_options;
     refine.refine = true;
     if (model.mechanism->MakeCalibrationPlan(data, refine)->stages().size() >
         calibration.result.stages.size()) {

@@ -36,6 +36,7 @@ struct SimulateOptions {
   int grid = 6;
   double range = -1.0;  // < 0: the mechanism's default
   double noise = 0.0, perturb = 0.0;
+  double perturb_gains = 0.0;  // sigma of the relative gain errors (docs/gains.md)
   unsigned long long seed = 1;
 };
 int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& options);
@@ -56,6 +57,7 @@ namespace pkmcal::app {
 struct CalibrateOptions {
   std::string model, data, out, report, optimizer = "gauss-newton";
   bool refine = false;
+  bool gains = false;             // identify the actuator gains (docs/gains.md)
   bool keep_unconverged = false;  // write the model of a calibration that is not sound
   int threads = 1;
 };

@@ -129,6 +129,10 @@ int main(int argc, char** argv) {
                    "Measure a machine with manufacturing errors of about this size (m), "
                    "reflector frames offset as on a real machine")
       ->check(app::NonNegativeNumber());
+  sim_cmd
+      ->add_option("--perturb-gains", simulate.perturb_gains,
+                   "Measure a machine whose actuator gains are off by 1 + N(0, G^2) each")
+      ->check(app::NonNegativeNumber());
   sim_cmd->add_option("--truth-out", simulate.truth_out,
                       "Write the true machine in the data's frames (model file)");
   sim_cmd->add_option("--split-out", simulate.split_out,
@@ -150,6 +154,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cal_cmd->add_flag("--refine", calibrate.refine,
                     "Add the joint refinement stage (all parameters of each limb at once)");
+  cal_cmd->add_flag("--gains", calibrate.gains,
+                    "Identify every actuator's gain (a scale on its input) with its limb");
   cal_cmd->add_option("--report", calibrate.report, "Write the calibration report (JSON)");
   cal_cmd
       ->add_option("--threads", calibrate.threads,

@@ -25,6 +25,9 @@ int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& option
   if (options.grid < 1) throw UsageError(fmt::format("--grid: {} is not positive", options.grid));
   if (!(options.noise >= 0.0)) throw UsageError("--noise: must be >= 0 (metres)");
   if (!(options.perturb >= 0.0)) throw UsageError("--perturb: must be >= 0 (metres)");
+  if (!(options.perturb_gains >= 0.0 && options.perturb_gains < 0.5)) {
+    throw UsageError("--perturb-gains: must be in [0, 0.5) (a relative gain error)");
+  }
   // Outputs that cannot be written, or clash with each other or an input, fail before any work.
   const std::vector<std::string> inputs = CommandInputs(registry, {options.model});
   CheckOutputs({options.out, options.split_out, options.truth_out}, inputs);
@@ -44,6 +47,7 @@ int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& option
   experiment_options.noise_sigma = options.noise;
   experiment_options.perturb = options.perturb;
   experiment_options.reflector_height = kReflectorHeight;
+  experiment_options.perturb_gains = options.perturb_gains;
   experiment_options.seed = options.seed;
   SimulatedExperiment experiment = SimulateExperiment(*model.mechanism, experiment_options);
   const MeasurementForm form =
@@ -51,9 +55,11 @@ int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& option
 
   std::vector<std::string> comments = {fmt::format(
       "pkmcal simulate: {} from {}, grid {} levels x {} actuators over +-{} m, noise {} m, "
-      "perturb {} m, seed {}",
+      "perturb {} m, {}seed {}",
       model.mechanism->name(), Printable(options.model, options.model.size()), options.grid,
-      actuators, range, options.noise, options.perturb, options.seed)};
+      actuators, range, options.noise, options.perturb,
+      options.perturb_gains > 0.0 ? fmt::format("perturb gains {}, ", options.perturb_gains) : "",
+      options.seed)};
   if (experiment.skipped > 0) {
     comments.push_back(fmt::format("skipped {} unreachable configurations", experiment.skipped));
     std::fprintf(stderr, "pkmcal simulate: skipped %d unreachable configurations of %.0f\n",

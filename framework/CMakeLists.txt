@@ -26,6 +26,9 @@ add_library(pkmcal_framework
   src/calibration.cpp
   src/calibration_methods.cpp
   src/plan_building.cpp
+  src/actuated_constraint.cpp
+  src/actuator_gains.cpp
+  src/explicit_nominal.cpp
   src/thread_pool.cpp
 )
 add_library(pkmcal::framework ALIAS pkmcal_framework)

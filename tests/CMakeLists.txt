@@ -29,6 +29,7 @@ add_executable(pkmcal_tests
   framework/manifold_test.cpp
   framework/calibration_plan_test.cpp
   framework/plan_building_test.cpp
+  framework/actuator_gains_test.cpp
   framework/normal_matrix_test.cpp
   framework/optimizer_conformance_test.cpp
   framework/optimizer_control_flow_test.cpp
@@ -61,6 +62,16 @@ foreach(section csv model usage kinematics calibrate simulate bench)
             ${PROJECT_SOURCE_DIR}/examples/data ${section})
   set_tests_properties(cli.${section} PROPERTIES LABELS cli)
 endforeach()
+# Actuator gains (docs/gains.md): simulate --perturb-gains, calibrate --gains, per mechanism.
+foreach(mechanism 3-PRS 3-RPS 6-UPS)
+  add_test(NAME cli.gains.${mechanism}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gains_test.sh $<TARGET_FILE:pkmcal> ${mechanism})
+  set_tests_properties(cli.gains.${mechanism} PROPERTIES LABELS "cli;gains")
+endforeach()
+add_test(NAME cli.gains.stewart
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stewart_gains_test.sh $<TARGET_FILE:pkmcal>
+          ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
+set_tests_properties(cli.gains.stewart PROPERTIES LABELS "cli;gains")
 # `pkmcal import` (docs/import-map.md) on the real example and on bad maps and values.
 add_test(NAME cli.import
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_test.sh $<TARGET_FILE:pkmcal>
@@ -116,6 +127,11 @@ foreach(mechanism ${pkmcal_workflow_mechanisms})
             $<TARGET_FILE:pkmcal> ${PKMCAL_TEST_PLUGIN_DIR} ${mechanism})
   set_tests_properties(plugins.workflow.${mechanism} PROPERTIES LABELS "plugins;workflow" TIMEOUT 300)
 endforeach()
+# The same through the plugin API: the out-of-tree 6-PUS declares its inputs.
+add_test(NAME plugins.gains.6-PUS
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gains_test.sh $<TARGET_FILE:pkmcal> 6-PUS
+          ${PKMCAL_TEST_PLUGIN_DIR})
+set_tests_properties(plugins.gains.6-PUS PROPERTIES LABELS "plugins;gains")
 add_test(NAME plugins.workflow.list
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/mechanism_workflow_test.sh
           $<TARGET_FILE:pkmcal> ${PKMCAL_TEST_PLUGIN_DIR} --list ${pkmcal_workflow_mechanisms})

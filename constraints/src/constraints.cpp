@@ -37,27 +37,27 @@ void CheckSizes(const char* constraint, size_t measurements, size_t inputs) {
 }  // namespace
 
 PointOnSlidingSphere::PointOnSlidingSphere(std::vector<Pose> platform_poses,
-                                           std::vector<double> inputs)
-    : poses_(std::move(platform_poses)), inputs_(std::move(inputs)) {
-  CheckSizes(Name().c_str(), poses_.size(), inputs_.size());
+                                           std::vector<double> inputs, bool with_gain)
+    : ActuatedConstraint(std::move(inputs), with_gain), poses_(std::move(platform_poses)) {
+  CheckSizes(Name().c_str(), poses_.size(), this->inputs().size());
 }
 
 PointOnGrowingSphere::PointOnGrowingSphere(std::vector<Pose> platform_poses,
-                                           std::vector<double> inputs)
-    : poses_(std::move(platform_poses)), inputs_(std::move(inputs)) {
-  CheckSizes(Name().c_str(), poses_.size(), inputs_.size());
+                                           std::vector<double> inputs, bool with_gain)
+    : ActuatedConstraint(std::move(inputs), with_gain), poses_(std::move(platform_poses)) {
+  CheckSizes(Name().c_str(), poses_.size(), this->inputs().size());
 }
 
 PlanarPointOnSlidingCircle::PlanarPointOnSlidingCircle(std::vector<Eigen::Vector2d> points,
-                                                       std::vector<double> inputs)
-    : points_(std::move(points)), inputs_(std::move(inputs)) {
-  CheckSizes(Name().c_str(), points_.size(), inputs_.size());
+                                                       std::vector<double> inputs, bool with_gain)
+    : ActuatedConstraint(std::move(inputs), with_gain), points_(std::move(points)) {
+  CheckSizes(Name().c_str(), points_.size(), this->inputs().size());
 }
 
 PlanarPointOnGrowingCircle::PlanarPointOnGrowingCircle(std::vector<Eigen::Vector2d> points,
-                                                       std::vector<double> inputs)
-    : points_(std::move(points)), inputs_(std::move(inputs)) {
-  CheckSizes(Name().c_str(), points_.size(), inputs_.size());
+                                                       std::vector<double> inputs, bool with_gain)
+    : ActuatedConstraint(std::move(inputs), with_gain), points_(std::move(points)) {
+  CheckSizes(Name().c_str(), points_.size(), this->inputs().size());
 }
 
 void PointOnPlane::Evaluate(const double* const* blocks, double* residuals,
@@ -75,16 +75,18 @@ void PointOnPlane::Evaluate(const double* const* blocks, double* residuals,
   }
 }
 
-void PointOnSlidingSphere::Evaluate(const double* const* blocks, double* residuals,
-                                    double* const* jacobians) const {
+void PointOnSlidingSphere::EvaluateScaled(const double* const* blocks, double gain,
+                                          double* residuals, double* const* jacobians,
+                                          double* d_scaled_input) const {
   const Vec3 s(blocks[0]), Q(blocks[1]), qhat(blocks[2]);
   const double l = blocks[3][0];
   for (size_t k = 0; k < poses_.size(); ++k) {
     const Pose& pose = poses_[k];
-    const double q = inputs_[k];
+    const double q = gain * inputs()[k];
     const Eigen::Vector3d e = pose.rotation * s + pose.position - Q - q * qhat;
     const double length = e.norm();
     residuals[k] = length - l;
+    if (d_scaled_input) d_scaled_input[k] = -qhat.dot(e) / length;
     if (!jacobians) continue;
     const Eigen::RowVector3d direction = e.transpose() / length;
     if (jacobians[0]) Put(jacobians[0] + 3 * k, direction * pose.rotation);
@@ -94,15 +96,17 @@ void PointOnSlidingSphere::Evaluate(const double* const* blocks, double* residua
   }
 }
 
-void PointOnGrowingSphere::Evaluate(const double* const* blocks, double* residuals,
-                                    double* const* jacobians) const {
+void PointOnGrowingSphere::EvaluateScaled(const double* const* blocks, double gain,
+                                          double* residuals, double* const* jacobians,
+                                          double* d_scaled_input) const {
   const Vec3 s(blocks[0]), A(blocks[1]);
   const double L = blocks[2][0];
   for (size_t k = 0; k < poses_.size(); ++k) {
     const Pose& pose = poses_[k];
     const Eigen::Vector3d e = pose.rotation * s + pose.position - A;
     const double length = e.norm();
-    residuals[k] = length - (L + inputs_[k]);
+    residuals[k] = length - (L + gain * inputs()[k]);
+    if (d_scaled_input) d_scaled_input[k] = -1.0;
     if (!jacobians) continue;
     const Eigen::RowVector3d direction = e.transpose() / length;
     if (jacobians[0]) Put(jacobians[0] + 3 * k, direction * pose.rotation);
@@ -111,19 +115,21 @@ void PointOnGrowingSphere::Evaluate(const double* const* blocks, double* residua
   }
 }
 
-void PlanarPointOnSlidingCircle::Evaluate(const double* const* blocks, double* residuals,
-                                          double* const* jacobians) const {
+void PlanarPointOnSlidingCircle::EvaluateScaled(const double* const* blocks, double gain,
+                                                double* residuals, double* const* jacobians,
+                                                double* d_scaled_input) const {
   const Eigen::Map<const Eigen::Vector2d> r_Q(blocks[0]);
   const double phi = blocks[1][0], l = blocks[2][0];
   const Eigen::Vector2d direction(std::cos(phi), std::sin(phi));
   const Eigen::Vector2d normal(-direction.y(), direction.x());
   for (size_t k = 0; k < points_.size(); ++k) {
-    const double q = inputs_[k];
+    const double q = gain * inputs()[k];
     const Eigen::Vector2d e = r_Q + q * direction - points_[k];
     const double length = e.norm();
     residuals[k] = length - l;
-    if (!jacobians) continue;
     const Eigen::Vector2d unit = e / length;
+    if (d_scaled_input) d_scaled_input[k] = unit.dot(direction);
+    if (!jacobians) continue;
     if (jacobians[0]) {
       jacobians[0][2 * k] = unit.x();
       jacobians[0][2 * k + 1] = unit.y();
@@ -133,14 +139,16 @@ void PlanarPointOnSlidingCircle::Evaluate(const double* const* blocks, double* r
   }
 }
 
-void PlanarPointOnGrowingCircle::Evaluate(const double* const* blocks, double* residuals,
-                                          double* const* jacobians) const {
+void PlanarPointOnGrowingCircle::EvaluateScaled(const double* const* blocks, double gain,
+                                                double* residuals, double* const* jacobians,
+                                                double* d_scaled_input) const {
   const Eigen::Map<const Eigen::Vector2d> r_A(blocks[0]);
   const double L = blocks[1][0];
   for (size_t k = 0; k < points_.size(); ++k) {
     const Eigen::Vector2d e = points_[k] - r_A;
     const double length = e.norm();
-    residuals[k] = length - (L + inputs_[k]);
+    residuals[k] = length - (L + gain * inputs()[k]);
+    if (d_scaled_input) d_scaled_input[k] = -1.0;
     if (!jacobians) continue;
     if (jacobians[0]) {
       jacobians[0][2 * k] = -e.x() / length;

@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "pkmcal/constraints/point_on_sphere.h"
+#include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/calibration_plan.h"
 #include "pkmcal/framework/measurement.h"
 #include "pkmcal/framework/plan_building.h"
@@ -168,8 +169,12 @@ class Pus6 final : public Mechanism {
 
   // One stage, six independent sub-problems: each leg's rail, joint and link length from the
   // measured poses and its own input (PointOnSlidingSphere, 9 tangent parameters per leg).
-  std::unique_ptr<CalibrationPlan> MakeCalibrationPlan(std::shared_ptr<const MeasurementSet> data,
-                                                       const CalibrationOptions&) const override {
+  // TakeActuatorInput declares which input each leg's constraint uses: with --gains the
+  // framework adds that actuator's gain as a free block the constraint reads last (10 tangent
+  // parameters per leg); without, known gains are folded into the inputs.
+  std::unique_ptr<CalibrationPlan> MakeCalibrationPlan(
+      std::shared_ptr<const MeasurementSet> data,
+      const CalibrationOptions& options) const override {
     auto plan = std::make_unique<CalibrationPlan>();
     std::vector<std::string> blocks;
     for (int k = 0; k < 6; ++k) {
@@ -179,7 +184,11 @@ class Pus6 final : public Mechanism {
       plan->initial().AddScalar(Block(k, "l"), legs_[k].l);
       for (const std::string& name : LegBlocks(k)) blocks.push_back(name);
     }
-    auto build = [data](const ParameterStore& parameters) {
+    std::vector<std::string> produced = blocks;
+    if (options.gains) {
+      for (int k = 0; k < 6; ++k) produced.push_back(GainBlockName("leg", k + 1));
+    }
+    auto build = [data, options](const ParameterStore& parameters) {
       std::vector<SubProblem> parts(6);
       for (int k = 0; k < 6; ++k) {
         SubProblem& part = parts[k];
@@ -188,17 +197,20 @@ class Pus6 final : public Mechanism {
         const std::vector<std::string> names = LegBlocks(k);
         for (const std::string& name : names) part.blocks->Add(parameters.Get(name));
         part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
-        part.problem->AddTerm(std::make_shared<PointOnSlidingSphere>(MeasuredPoses(*data),
-                                                                     ActuatorInputs(*data, k + 1)),
-                              names);
+        const ActuatorInput input =
+            TakeActuatorInput(part, parameters, *data, "leg", k + 1, options);
+        part.problem->AddTermOnBlocks(std::make_shared<PointOnSlidingSphere>(
+                                          MeasuredPoses(*data), input.inputs, input.with_gain()),
+                                      input.Blocks(part, BlocksNamed(*part.blocks, names)));
         for (const std::string& name : names) part.problem->SetFree(name);
-        part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
+        part.write_back = [names, input](const ParameterStore& solved, ParameterStore& out) {
           for (const std::string& name : names) out.Put(solved.Get(name));
+          input.WriteBack(solved, out);
         };
       }
       return parts;
     };
-    plan->AddStage({"legs", {}, blocks, blocks, build});
+    plan->AddStage({"legs", {}, blocks, produced, build});
     return plan;
   }
 
@@ -228,6 +240,7 @@ MechanismType Pus6Type() {
   MechanismType type;
   type.name = "6-PUS";
   type.num_actuators = 6;
+  type.chain = "leg";  // files' "legs", blocks "leg1.gain"...
   type.default_input_range = 0.05;
   type.create = [](const ModelNode& nominal, const std::optional<ModelNode>& identified) {
     Legs legs = NominalLegs(nominal);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/model_file.h"
 
@@ -65,7 +66,12 @@ std::unique_ptr<Mechanism> CreateMechanism(const MechanismRegistry& registry,
     throw UsageError(fmt::format("{}: unknown mechanism '{}' (registered: {})", model.source(),
                                  model.mechanism(), fmt::join(registry.Names(), ", ")));
   }
-  return registry.Find(model.mechanism()).create(model.nominal(), model.identified());
+  const MechanismType& type = registry.Find(model.mechanism());
+  const std::optional<ModelNode> identified = model.identified();
+  std::unique_ptr<Mechanism> machine = type.create(model.nominal(), identified);
+  const Eigen::VectorXd gains = ReadActuatorGains(identified ? *identified : model.nominal(),
+                                                  type.chain, machine->num_actuators());
+  return std::make_unique<GainedMechanism>(std::move(machine), gains, type.chain);
 }
 
 }  // namespace pkmcal

@@ -39,6 +39,20 @@ void ModelWriter::Append(std::string_view key, ModelWriter&& child) {
   if (!array.is_array()) array = nlohmann::json::array();
   array.push_back(std::move(child.impl_->object));
 }
+void ModelWriter::SetInElement(std::string_view array_key, int index, std::string_view key,
+                               double value) {
+  const auto it = impl_->object.find(std::string(array_key));
+  if (it == impl_->object.end() || !it->is_array() || index < 0 ||
+      static_cast<std::size_t>(index) >= it->size() || !(*it)[index].is_object()) {
+    throw Error(
+        fmt::format("model writer: no object {}[{}] to set '{}' in", array_key, index + 1, key));
+  }
+  (*it)[index][std::string(key)] = value;
+}
+int ModelWriter::ArraySize(std::string_view key) const {
+  const auto it = impl_->object.find(std::string(key));
+  return it != impl_->object.end() && it->is_array() ? static_cast<int>(it->size()) : 0;
+}
 std::string ModelWriter::ToJson() const {
   return impl_->object.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/forward_kinematics.h"
 #include "pkmcal/framework/rotation.h"
 
@@ -149,6 +150,11 @@ SimulatedExperiment SimulateExperiment(const Mechanism& model, const ExperimentO
                                               options.reflector_height, random);
   } else {
     experiment.layout = CoincidentReflectorLayout(model.PlatformRadius(), model.BaseRadius());
+  }
+  if (options.perturb_gains > 0.0) {
+    RandomStream gain_random(options.seed ^ 0x9e3779b97f4a7c15ULL);
+    perturbed =
+        PerturbActuatorGains(perturbed ? *perturbed : model, options.perturb_gains, gain_random);
   }
   const Mechanism& machine = perturbed ? *perturbed : model;
   const int actuators = model.num_actuators();

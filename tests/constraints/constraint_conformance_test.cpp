@@ -484,3 +484,65 @@ TEST_CASE("PlanarPointOnGrowingCircle agrees with PointOnGrowingSphere in the z 
     CHECK(a.jacobians[1](0, 0) == Approx(b.jacobians[2](0, 0)).margin(1e-15));
   }
 }
+
+// Every constraint that takes an actuator input also takes its gain g as a last block: the
+// gain block's Jacobian against finite differences, and the residuals at gain g equal those
+// of the same constraint without the gain at the inputs g q (the definition of the gain).
+TEST_CASE("Actuated constraints take a gain block: d r / d g and r(g, q) = r(1, g q)",
+          "[constraints][gains]") {
+  RandomStream random(106);
+  auto random_point = [&] {
+    return Eigen::Vector2d(random.Uniform(-0.5, 0.5), random.Uniform(-0.5, 0.5));
+  };
+  for (int trial = 0; trial < 10; ++trial) {
+    INFO("trial " << trial);
+    std::vector<Pose> poses;
+    std::vector<Eigen::Vector2d> points;
+    std::vector<double> inputs, scaled;
+    const double gain = random.Uniform(0.9, 1.1);
+    for (int k = 0; k < 5; ++k) {
+      poses.push_back(RandomPose(random));
+      points.push_back(random_point());
+      inputs.push_back(random.Uniform(-0.1, 0.1));
+      scaled.push_back(gain * inputs.back());
+    }
+    auto with = [&](std::vector<Eigen::VectorXd> blocks, double g) {
+      blocks.push_back(Scalar(g));
+      return blocks;
+    };
+    auto check = [&](const Constraint& gained, const Constraint& plain_scaled,
+                     const Constraint& plain, const std::vector<Eigen::VectorXd>& blocks) {
+      INFO(gained.Name());
+      CHECK(gained.BlockSizes().size() == plain.BlockSizes().size() + 1);
+      CHECK(gained.BlockRoles().back() == "gain");
+      CheckConstraint(gained, with(blocks, gain));
+      const Eigen::VectorXd r = Evaluate(gained, with(blocks, gain), {}).residuals;
+      const Eigen::VectorXd expected = Evaluate(plain_scaled, blocks, {}).residuals;
+      CHECK((r - expected).lpNorm<Eigen::Infinity>() <= 1e-15);
+      // At g = 1 the gained constraint is the plain one, to the bit.
+      CHECK((Evaluate(gained, with(blocks, 1.0), {}).residuals -
+             Evaluate(plain, blocks, {}).residuals)
+                .lpNorm<Eigen::Infinity>() == 0.0);
+    };
+    const std::vector<Eigen::VectorXd> sliding = {
+        RandomVector(random, 0.2), RandomVector(random, 0.3), RandomUnitVector(random),
+        Scalar(random.Uniform(0.2, 0.8))};
+    check(PointOnSlidingSphere(poses, inputs, true), PointOnSlidingSphere(poses, scaled),
+          PointOnSlidingSphere(poses, inputs), sliding);
+    const std::vector<Eigen::VectorXd> growing = {
+        RandomVector(random, 0.2), RandomVector(random, 0.3), Scalar(random.Uniform(0.2, 0.8))};
+    check(PointOnGrowingSphere(poses, inputs, true), PointOnGrowingSphere(poses, scaled),
+          PointOnGrowingSphere(poses, inputs), growing);
+    const std::vector<Eigen::VectorXd> planar_sliding = {Eigen::VectorXd(random_point()),
+                                                         Scalar(random.Uniform(-M_PI, M_PI)),
+                                                         Scalar(random.Uniform(0.2, 0.8))};
+    check(PlanarPointOnSlidingCircle(points, inputs, true),
+          PlanarPointOnSlidingCircle(points, scaled), PlanarPointOnSlidingCircle(points, inputs),
+          planar_sliding);
+    const std::vector<Eigen::VectorXd> planar_growing = {Eigen::VectorXd(random_point()),
+                                                         Scalar(random.Uniform(0.2, 0.8))};
+    check(PlanarPointOnGrowingCircle(points, inputs, true),
+          PlanarPointOnGrowingCircle(points, scaled), PlanarPointOnGrowingCircle(points, inputs),
+          planar_growing);
+  }
+}

@@ -8,6 +8,7 @@
 #include "pkmcal/constraints/plane_frame.h"
 #include "pkmcal/constraints/point_on_plane.h"
 #include "pkmcal/constraints/point_on_sphere.h"
+#include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/plan_building.h"
 
 namespace pkmcal::prs3 {
@@ -15,8 +16,8 @@ namespace {
 
 std::string Block(int limb, const char* role) { return ChainBlockName("limb", limb, role); }
 
-SubProblem LimbPlaneProblem(const ParameterStore& parameters, const MeasurementSet& data,
-                            int limb) {
+SubProblem LimbPlaneProblem(const ParameterStore& parameters, const MeasurementSet& data, int limb,
+                            const CalibrationOptions& /*options*/) {
   SubProblem part;
   part.label = fmt::format("limb {}", limb);
   part.limb = limb;
@@ -33,7 +34,7 @@ SubProblem LimbPlaneProblem(const ParameterStore& parameters, const MeasurementS
 }
 
 SubProblem PlanarLinkageProblem(const ParameterStore& parameters, const MeasurementSet& data,
-                                int limb) {
+                                int limb, const CalibrationOptions& options) {
   SubProblem part;
   part.label = fmt::format("limb {}", limb);
   part.limb = limb;
@@ -60,11 +61,14 @@ SubProblem PlanarLinkageProblem(const ParameterStore& parameters, const Measurem
   for (const Measurement& m : data.rows) {
     joints.push_back(to_local.Apply(m.pose.Apply(s)).head<2>());  // rbar_S in {O_i}
   }
-  part.problem->AddTermOnBlocks(
-      std::make_shared<PlanarPointOnSlidingCircle>(std::move(joints), ActuatorInputs(data, limb)),
-      BlocksNamed(*part.blocks, {r_Q, phi, l}));
+  const ActuatorInput input = TakeActuatorInput(part, parameters, data, "limb", limb, options);
+  part.problem->AddTermOnBlocks(std::make_shared<PlanarPointOnSlidingCircle>(
+                                    std::move(joints), input.inputs, input.with_gain()),
+                                input.Blocks(part, BlocksNamed(*part.blocks, {r_Q, phi, l})));
   for (const std::string& name : {r_Q, phi, l}) part.problem->SetFree(name);
-  part.write_back = [frame, limb, r_Q, phi, l](const ParameterStore& solved, ParameterStore& out) {
+  part.write_back = [frame, limb, r_Q, phi, l, input](const ParameterStore& solved,
+                                                      ParameterStore& out) {
+    input.WriteBack(solved, out);
     // Eq. (16): back to {S}, the 2-D r_Q padded to 3-D.
     const Eigen::Vector2d r = solved.Get(r_Q).value;
     const double angle = solved.Get(phi).value[0];
@@ -77,7 +81,7 @@ SubProblem PlanarLinkageProblem(const ParameterStore& parameters, const Measurem
 }
 
 SubProblem LimbRefinementProblem(const ParameterStore& parameters, const MeasurementSet& data,
-                                 int limb) {
+                                 int limb, const CalibrationOptions& options) {
   SubProblem part;
   part.label = fmt::format("limb {}", limb);
   part.limb = limb;
@@ -100,13 +104,15 @@ SubProblem LimbRefinementProblem(const ParameterStore& parameters, const Measure
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
   part.problem->AddTermOnBlocks(std::make_shared<PointOnPlane>(MeasuredPoses(data)),
                                 BlocksNamed(*part.blocks, {n, d, s}));
+  const ActuatorInput input = TakeActuatorInput(part, parameters, data, "limb", limb, options);
   part.problem->AddTermOnBlocks(
-      std::make_shared<PointOnSlidingSphere>(MeasuredPoses(data), ActuatorInputs(data, limb)),
-      BlocksNamed(*part.blocks, {s, Q, qhat, l}));
+      std::make_shared<PointOnSlidingSphere>(MeasuredPoses(data), input.inputs, input.with_gain()),
+      input.Blocks(part, BlocksNamed(*part.blocks, {s, Q, qhat, l})));
   const std::vector<std::string> names = {n, d, s, Q, qhat, l};
   for (const std::string& name : names) part.problem->SetFree(name);
-  part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
+  part.write_back = [names, input](const ParameterStore& solved, ParameterStore& out) {
     for (const std::string& name : names) out.Get(name).value = solved.Get(name).value;
+    input.WriteBack(solved, out);
   };
   return part;
 }
@@ -126,12 +132,23 @@ std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(const Prs3Geometry& sta
     plan->initial().AddUnitVector(Block(limb, "qhat"), g.qhat);
     plan->initial().AddScalar(Block(limb, "l"), g.l);
   }
-  auto per_limb = [data](SubProblem (*make)(const ParameterStore&, const MeasurementSet&, int)) {
-    return [data, make](const ParameterStore& parameters) {
+  using Make =
+      SubProblem (*)(const ParameterStore&, const MeasurementSet&, int, const CalibrationOptions&);
+  auto per_limb = [data, options](Make make) {
+    return [data, make, options](const ParameterStore& parameters) {
       std::vector<SubProblem> parts;
-      for (int limb = 1; limb <= 3; ++limb) parts.push_back(make(parameters, *data, limb));
+      for (int limb = 1; limb <= 3; ++limb) {
+        parts.push_back(make(parameters, *data, limb, options));
+      }
       return parts;
     };
+  };
+  // With --gains the stages that use the slider inputs identify their gains too.
+  auto with_gains = [&options](std::vector<std::string> blocks) {
+    if (options.gains) {
+      for (int limb = 1; limb <= 3; ++limb) blocks.push_back(GainBlockName("limb", limb));
+    }
+    return blocks;
   };
   plan->AddStage({kLimbPlanesStage,
                   {},
@@ -141,13 +158,16 @@ std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(const Prs3Geometry& sta
   plan->AddStage({kPlanarLinkagesStage,
                   {kLimbPlanesStage},
                   ChainBlockNames("limb", 3, {"n", "d", "s", "Q", "qhat", "l"}),
-                  ChainBlockNames("limb", 3, {"Q", "qhat", "l"}),
+                  with_gains(ChainBlockNames("limb", 3, {"Q", "qhat", "l"})),
                   per_limb(&PlanarLinkageProblem)});
   if (options.refine) {
     const std::vector<std::string> all =
         ChainBlockNames("limb", 3, {"n", "d", "s", "Q", "qhat", "l"});
-    plan->AddStage(
-        {kLimbRefinementStage, {kPlanarLinkagesStage}, all, all, per_limb(&LimbRefinementProblem)});
+    plan->AddStage({kLimbRefinementStage,
+                    {kPlanarLinkagesStage},
+                    all,
+                    with_gains(all),
+                    per_limb(&LimbRefinementProblem)});
   }
   return plan;
 }

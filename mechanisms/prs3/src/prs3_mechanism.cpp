@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "pkmcal/framework/explicit_nominal.h"
 #include "pkmcal/framework/manifold.h"
 #include "pkmcal/framework/parameter_block.h"
 #include "pkmcal/framework/rotation.h"
@@ -174,8 +175,13 @@ MechanismType Prs3MechanismType() {
   type.num_actuators = 3;
   type.default_input_range = 0.075;
   type.create = [](const ModelNode& nominal, const std::optional<ModelNode>& identified) {
-    const Prs3Design design = ReadDesign(nominal);
-    const Prs3Geometry geometry = identified ? ReadGeometry(*identified) : NominalGeometry(design);
+    // The design geometry: explicit (nominal.limbs, the identified schema) or symmetric.
+    const Prs3Geometry design =
+        HasExplicitGeometry(nominal, "limbs",
+                            {"base_radius", "platform_radius", "link_length", "home_height"})
+            ? ReadGeometry(nominal)
+            : NominalGeometry(ReadDesign(nominal));
+    const Prs3Geometry geometry = identified ? ReadGeometry(*identified) : design;
     return std::make_unique<Prs3Mechanism>(geometry);
   };
   type.write_default_nominal = [](ModelWriter& nominal) { WriteDesign(Prs3Design{}, nominal); };

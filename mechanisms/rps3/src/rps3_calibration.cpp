@@ -6,6 +6,7 @@
 #include "pkmcal/constraints/plane_frame.h"
 #include "pkmcal/constraints/point_on_plane.h"
 #include "pkmcal/constraints/point_on_sphere.h"
+#include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/plan_building.h"
 
 namespace pkmcal::rps3 {
@@ -13,7 +14,8 @@ namespace {
 
 std::string Block(int limb, const char* role) { return ChainBlockName("limb", limb, role); }
 
-SubProblem LegPlaneProblem(const ParameterStore& parameters, const MeasurementSet& data, int limb) {
+SubProblem LegPlaneProblem(const ParameterStore& parameters, const MeasurementSet& data, int limb,
+                           const CalibrationOptions& /*options*/) {
   SubProblem part;
   part.label = fmt::format("limb {}", limb);
   part.limb = limb;
@@ -29,8 +31,8 @@ SubProblem LegPlaneProblem(const ParameterStore& parameters, const MeasurementSe
   return part;
 }
 
-SubProblem PlanarLegProblem(const ParameterStore& parameters, const MeasurementSet& data,
-                            int limb) {
+SubProblem PlanarLegProblem(const ParameterStore& parameters, const MeasurementSet& data, int limb,
+                            const CalibrationOptions& options) {
   SubProblem part;
   part.label = fmt::format("limb {}", limb);
   part.limb = limb;
@@ -51,12 +53,15 @@ SubProblem PlanarLegProblem(const ParameterStore& parameters, const MeasurementS
   for (const Measurement& m : data.rows) {
     joints.push_back(to_local.Apply(m.pose.Apply(s)).head<2>());  // rbar_S in {O_i}
   }
-  part.problem->AddTermOnBlocks(
-      std::make_shared<PlanarPointOnGrowingCircle>(std::move(joints), ActuatorInputs(data, limb)),
-      BlocksNamed(*part.blocks, {r_A, L}));
+  const ActuatorInput input = TakeActuatorInput(part, parameters, data, "limb", limb, options);
+  part.problem->AddTermOnBlocks(std::make_shared<PlanarPointOnGrowingCircle>(
+                                    std::move(joints), input.inputs, input.with_gain()),
+                                input.Blocks(part, BlocksNamed(*part.blocks, {r_A, L})));
   part.problem->SetFree(r_A);
   part.problem->SetFree(L);
-  part.write_back = [frame, limb, r_A, L](const ParameterStore& solved, ParameterStore& out) {
+  part.write_back = [frame, limb, r_A, L, input](const ParameterStore& solved,
+                                                 ParameterStore& out) {
+    input.WriteBack(solved, out);
     // Back to {S} (the seed's Eq. 16), the 2-D r_A padded to 3-D: A lies in the plane.
     const Eigen::Vector2d r = solved.Get(r_A).value;
     out.Get(Block(limb, "A")).value = frame.Apply(Eigen::Vector3d(r.x(), r.y(), 0.0));
@@ -66,7 +71,7 @@ SubProblem PlanarLegProblem(const ParameterStore& parameters, const MeasurementS
 }
 
 SubProblem LimbRefinementProblem(const ParameterStore& parameters, const MeasurementSet& data,
-                                 int limb) {
+                                 int limb, const CalibrationOptions& options) {
   SubProblem part;
   part.label = fmt::format("limb {}", limb);
   part.limb = limb;
@@ -87,13 +92,15 @@ SubProblem LimbRefinementProblem(const ParameterStore& parameters, const Measure
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
   part.problem->AddTermOnBlocks(std::make_shared<PointOnPlane>(MeasuredPoses(data)),
                                 BlocksNamed(*part.blocks, {n, d, s}));
+  const ActuatorInput input = TakeActuatorInput(part, parameters, data, "limb", limb, options);
   part.problem->AddTermOnBlocks(
-      std::make_shared<PointOnGrowingSphere>(MeasuredPoses(data), ActuatorInputs(data, limb)),
-      BlocksNamed(*part.blocks, {s, A, L}));
+      std::make_shared<PointOnGrowingSphere>(MeasuredPoses(data), input.inputs, input.with_gain()),
+      input.Blocks(part, BlocksNamed(*part.blocks, {s, A, L})));
   const std::vector<std::string> names = {n, d, s, A, L};
   for (const std::string& name : names) part.problem->SetFree(name);
-  part.write_back = [names, n, d, A](const ParameterStore& solved, ParameterStore& out) {
+  part.write_back = [names, n, d, A, input](const ParameterStore& solved, ParameterStore& out) {
     for (const std::string& name : names) out.Get(name).value = solved.Get(name).value;
+    input.WriteBack(solved, out);
     // The model's plane is the one through A: put A into the refined plane n.x = d.
     const Eigen::Vector3d normal = Vector3Value(solved, n).normalized();
     const Eigen::Vector3d point = Vector3Value(solved, A);
@@ -116,12 +123,23 @@ std::unique_ptr<CalibrationPlan> MakeRps3CalibrationPlan(const Rps3Geometry& sta
     plan->initial().AddEuclidean(Block(limb, "A"), g.A);
     plan->initial().AddScalar(Block(limb, "L"), g.L);
   }
-  auto per_limb = [data](SubProblem (*make)(const ParameterStore&, const MeasurementSet&, int)) {
-    return [data, make](const ParameterStore& parameters) {
+  using Make =
+      SubProblem (*)(const ParameterStore&, const MeasurementSet&, int, const CalibrationOptions&);
+  auto per_limb = [data, options](Make make) {
+    return [data, make, options](const ParameterStore& parameters) {
       std::vector<SubProblem> parts;
-      for (int limb = 1; limb <= 3; ++limb) parts.push_back(make(parameters, *data, limb));
+      for (int limb = 1; limb <= 3; ++limb) {
+        parts.push_back(make(parameters, *data, limb, options));
+      }
       return parts;
     };
+  };
+  // With --gains the stages that use the leg inputs identify their gains too.
+  auto with_gains = [&options](std::vector<std::string> blocks) {
+    if (options.gains) {
+      for (int limb = 1; limb <= 3; ++limb) blocks.push_back(GainBlockName("limb", limb));
+    }
+    return blocks;
   };
   plan->AddStage({kLegPlanesStage,
                   {},
@@ -131,12 +149,15 @@ std::unique_ptr<CalibrationPlan> MakeRps3CalibrationPlan(const Rps3Geometry& sta
   plan->AddStage({kPlanarLegsStage,
                   {kLegPlanesStage},
                   ChainBlockNames("limb", 3, {"n", "d", "s", "A", "L"}),
-                  ChainBlockNames("limb", 3, {"A", "L"}),
+                  with_gains(ChainBlockNames("limb", 3, {"A", "L"})),
                   per_limb(&PlanarLegProblem)});
   if (options.refine) {
     const std::vector<std::string> all = ChainBlockNames("limb", 3, {"n", "d", "s", "A", "L"});
-    plan->AddStage(
-        {kLimbRefinementStage, {kPlanarLegsStage}, all, all, per_limb(&LimbRefinementProblem)});
+    plan->AddStage({kLimbRefinementStage,
+                    {kPlanarLegsStage},
+                    all,
+                    with_gains(all),
+                    per_limb(&LimbRefinementProblem)});
   }
   return plan;
 }

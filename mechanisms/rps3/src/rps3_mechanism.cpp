@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pkmcal/framework/explicit_nominal.h"
 #include "pkmcal/framework/manifold.h"
 #include "pkmcal/framework/parameter_block.h"
 #include "pkmcal/framework/rotation.h"
@@ -177,8 +178,12 @@ MechanismType Rps3MechanismType() {
   type.num_actuators = 3;
   type.default_input_range = kDefaultInputRange;
   type.create = [](const ModelNode& nominal, const std::optional<ModelNode>& identified) {
-    const Rps3Design design = ReadDesign(nominal);
-    const Rps3Geometry geometry = identified ? ReadGeometry(*identified) : NominalGeometry(design);
+    // The design geometry: explicit (nominal.limbs, the identified schema) or symmetric.
+    const Rps3Geometry design =
+        HasExplicitGeometry(nominal, "limbs", {"base_radius", "platform_radius", "home_leg_length"})
+            ? ReadGeometry(nominal)
+            : NominalGeometry(ReadDesign(nominal));
+    const Rps3Geometry geometry = identified ? ReadGeometry(*identified) : design;
     return std::make_unique<Rps3Mechanism>(geometry);
   };
   type.write_default_nominal = [](ModelWriter& nominal) { WriteDesign(Rps3Design{}, nominal); };

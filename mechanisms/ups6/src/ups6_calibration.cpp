@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "pkmcal/constraints/point_on_sphere.h"
+#include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/plan_building.h"
 
 namespace pkmcal::ups6 {
@@ -10,7 +11,8 @@ namespace {
 
 std::string Block(int leg, const char* role) { return ChainBlockName("leg", leg, role); }
 
-SubProblem LegSphereProblem(const ParameterStore& parameters, const MeasurementSet& data, int leg) {
+SubProblem LegSphereProblem(const ParameterStore& parameters, const MeasurementSet& data, int leg,
+                            const CalibrationOptions& options) {
   SubProblem part;
   part.label = fmt::format("leg {}", leg);
   part.limb = leg;
@@ -18,20 +20,23 @@ SubProblem LegSphereProblem(const ParameterStore& parameters, const MeasurementS
   const std::vector<std::string> names = {Block(leg, "b"), Block(leg, "a"), Block(leg, "L")};
   for (const std::string& name : names) part.blocks->Add(parameters.Get(name));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
+  const ActuatorInput input = TakeActuatorInput(part, parameters, data, "leg", leg, options);
   part.problem->AddTermOnBlocks(
-      std::make_shared<PointOnGrowingSphere>(MeasuredPoses(data), ActuatorInputs(data, leg)),
-      BlocksNamed(*part.blocks, names));
+      std::make_shared<PointOnGrowingSphere>(MeasuredPoses(data), input.inputs, input.with_gain()),
+      input.Blocks(part, BlocksNamed(*part.blocks, names)));
   for (const std::string& name : names) part.problem->SetFree(name);
-  part.write_back = [names](const ParameterStore& solved, ParameterStore& out) {
+  part.write_back = [names, input](const ParameterStore& solved, ParameterStore& out) {
     for (const std::string& name : names) out.Put(solved.Get(name));
+    input.WriteBack(solved, out);
   };
   return part;
 }
 
-std::vector<std::string> LegBlocks() {
+std::vector<std::string> LegBlocks(bool gains) {
   std::vector<std::string> names;
   for (int leg = 1; leg <= 6; ++leg) {
     for (const char* role : {"a", "b", "L"}) names.push_back(Block(leg, role));
+    if (gains) names.push_back(GainBlockName("leg", leg));
   }
   return names;
 }
@@ -40,7 +45,7 @@ std::vector<std::string> LegBlocks() {
 
 std::unique_ptr<CalibrationPlan> MakeUps6CalibrationPlan(const Ups6Geometry& start,
                                                          std::shared_ptr<const MeasurementSet> data,
-                                                         const CalibrationOptions& /*options*/) {
+                                                         const CalibrationOptions& options) {
   auto plan = std::make_unique<CalibrationPlan>();
   for (int leg = 1; leg <= 6; ++leg) {
     const Ups6Leg& g = start.legs[leg - 1];
@@ -48,14 +53,17 @@ std::unique_ptr<CalibrationPlan> MakeUps6CalibrationPlan(const Ups6Geometry& sta
     plan->initial().AddEuclidean(Block(leg, "b"), g.b);
     plan->initial().AddScalar(Block(leg, "L"), g.L);
   }
-  plan->AddStage(
-      {kLegSpheresStage, {}, LegBlocks(), LegBlocks(), [data](const ParameterStore& parameters) {
-         std::vector<SubProblem> parts;
-         for (int leg = 1; leg <= 6; ++leg) {
-           parts.push_back(LegSphereProblem(parameters, *data, leg));
-         }
-         return parts;
-       }});
+  plan->AddStage({kLegSpheresStage,
+                  {},
+                  LegBlocks(false),
+                  LegBlocks(options.gains),
+                  [data, options](const ParameterStore& parameters) {
+                    std::vector<SubProblem> parts;
+                    for (int leg = 1; leg <= 6; ++leg) {
+                      parts.push_back(LegSphereProblem(parameters, *data, leg, options));
+                    }
+                    return parts;
+                  }});
   return plan;
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "pkmcal/framework/explicit_nominal.h"
 #include "pkmcal/framework/forward_kinematics.h"
 #include "pkmcal/framework/parameter_block.h"
 #include "pkmcal/framework/rotation.h"
@@ -188,10 +189,17 @@ MechanismType Ups6MechanismType() {
   MechanismType type;
   type.name = kMechanismName;
   type.num_actuators = 6;
+  type.chain = "leg";
   type.default_input_range = kDefaultInputRange;
   type.create = [](const ModelNode& nominal, const std::optional<ModelNode>& identified) {
-    const Ups6Design design = ReadDesign(nominal);
-    const Ups6Geometry geometry = identified ? ReadGeometry(*identified) : NominalGeometry(design);
+    // The design geometry: explicit (nominal.legs, the identified schema) or symmetric.
+    const Ups6Geometry design =
+        HasExplicitGeometry(nominal, "legs",
+                            {"base_radius", "base_half_angle", "platform_radius",
+                             "platform_half_angle", "home_height"})
+            ? ReadGeometry(nominal)
+            : NominalGeometry(ReadDesign(nominal));
+    const Ups6Geometry geometry = identified ? ReadGeometry(*identified) : design;
     return std::make_unique<Ups6Mechanism>(geometry);
   };
   type.write_default_nominal = [](ModelWriter& nominal) { WriteDesign(Ups6Design{}, nominal); };

@@ -14,48 +14,56 @@
 // input q (the planar form of PointOnGrowingSphere):
 //   e = r_S - r_A,   r = |e| - (L + q)
 // Blocks r_A (2), L (1). Jacobians: J_r_rA = -e^T / |e|,  J_r_L = -1.
+//
+// Both are ActuatedConstraints: built `with_gain`, they read a last block g (the actuator's
+// gain) and use g q for q; d r / d(g q) is e.[cos phi, sin phi] / |e| (sliding) and -1
+// (growing).
 
 #include <Eigen/Core>
 #include <vector>
 
-#include "pkmcal/framework/constraint.h"
+#include "pkmcal/framework/actuated_constraint.h"
 
 namespace pkmcal {
 
-class PlanarPointOnSlidingCircle final : public Constraint {
+class PlanarPointOnSlidingCircle final : public ActuatedConstraint {
  public:
   PlanarPointOnSlidingCircle(const Eigen::Vector2d& point, double input)
-      : points_{point}, inputs_{input} {}
-  /// One residual per measurement: point k with input k.
-  PlanarPointOnSlidingCircle(std::vector<Eigen::Vector2d> points, std::vector<double> inputs);
+      : ActuatedConstraint({input}, false), points_{point} {}
+  /// One residual per measurement: point k with input k; `with_gain`: a last block, the gain.
+  PlanarPointOnSlidingCircle(std::vector<Eigen::Vector2d> points, std::vector<double> inputs,
+                             bool with_gain = false);
   std::string Name() const override { return "planar-point-on-sliding-circle"; }
   int NumResiduals() const override { return static_cast<int>(points_.size()); }
-  std::vector<int> BlockSizes() const override { return {2, 1, 1}; }
-  std::vector<std::string> BlockRoles() const override { return {"r_Q", "phi", "l"}; }
-  void Evaluate(const double* const* blocks, double* residuals,
-                double* const* jacobians) const override;
+
+ protected:
+  std::vector<int> GeometryBlockSizes() const override { return {2, 1, 1}; }
+  std::vector<std::string> GeometryBlockRoles() const override { return {"r_Q", "phi", "l"}; }
+  void EvaluateScaled(const double* const* blocks, double gain, double* residuals,
+                      double* const* jacobians, double* d_scaled_input) const override;
 
  private:
   std::vector<Eigen::Vector2d> points_;
-  std::vector<double> inputs_;
 };
 
-class PlanarPointOnGrowingCircle final : public Constraint {
+class PlanarPointOnGrowingCircle final : public ActuatedConstraint {
  public:
   PlanarPointOnGrowingCircle(const Eigen::Vector2d& point, double input)
-      : points_{point}, inputs_{input} {}
-  /// One residual per measurement: point k with input k.
-  PlanarPointOnGrowingCircle(std::vector<Eigen::Vector2d> points, std::vector<double> inputs);
+      : ActuatedConstraint({input}, false), points_{point} {}
+  /// One residual per measurement: point k with input k; `with_gain`: a last block, the gain.
+  PlanarPointOnGrowingCircle(std::vector<Eigen::Vector2d> points, std::vector<double> inputs,
+                             bool with_gain = false);
   std::string Name() const override { return "planar-point-on-growing-circle"; }
   int NumResiduals() const override { return static_cast<int>(points_.size()); }
-  std::vector<int> BlockSizes() const override { return {2, 1}; }
-  std::vector<std::string> BlockRoles() const override { return {"r_A", "L"}; }
-  void Evaluate(const double* const* blocks, double* residuals,
-                double* const* jacobians) const override;
+
+ protected:
+  std::vector<int> GeometryBlockSizes() const override { return {2, 1}; }
+  std::vector<std::string> GeometryBlockRoles() const override { return {"r_A", "L"}; }
+  void EvaluateScaled(const double* const* blocks, double gain, double* residuals,
+                      double* const* jacobians, double* d_scaled_input) const override;
 
  private:
   std::vector<Eigen::Vector2d> points_;
-  std::vector<double> inputs_;
 };
 
 }  // namespace pkmcal

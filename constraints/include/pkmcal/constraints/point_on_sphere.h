@@ -12,48 +12,55 @@
 // PointOnGrowingSphere -- the radius grows with the input: a prismatic leg (3-RPS, 6-UPS):
 //   e = R s + p - A,   r = |e| - (L + q)
 //   blocks s (3), A (3), L (1);  J_r_s = e^T R / |e|,  J_r_A = -e^T / |e|,  J_r_L = -1.
+//
+// Both are ActuatedConstraints: built `with_gain`, they read a last block g (the actuator's
+// gain) and use g q for q; d r / d(g q) is -qhat.e / |e| (sliding) and -1 (growing).
 
 #include <vector>
 
-#include "pkmcal/framework/constraint.h"
+#include "pkmcal/framework/actuated_constraint.h"
 #include "pkmcal/framework/pose.h"
 
 namespace pkmcal {
 
-class PointOnSlidingSphere final : public Constraint {
+class PointOnSlidingSphere final : public ActuatedConstraint {
  public:
   PointOnSlidingSphere(const Pose& platform_pose, double input)
-      : poses_{platform_pose}, inputs_{input} {}
-  /// One residual per measurement: pose k with input k.
-  PointOnSlidingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs);
+      : ActuatedConstraint({input}, false), poses_{platform_pose} {}
+  /// One residual per measurement: pose k with input k; `with_gain`: a last block, the gain.
+  PointOnSlidingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs,
+                       bool with_gain = false);
   std::string Name() const override { return "point-on-sliding-sphere"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
-  std::vector<int> BlockSizes() const override { return {3, 3, 3, 1}; }
-  std::vector<std::string> BlockRoles() const override { return {"s", "Q", "qhat", "l"}; }
-  void Evaluate(const double* const* blocks, double* residuals,
-                double* const* jacobians) const override;
+
+ protected:
+  std::vector<int> GeometryBlockSizes() const override { return {3, 3, 3, 1}; }
+  std::vector<std::string> GeometryBlockRoles() const override { return {"s", "Q", "qhat", "l"}; }
+  void EvaluateScaled(const double* const* blocks, double gain, double* residuals,
+                      double* const* jacobians, double* d_scaled_input) const override;
 
  private:
   std::vector<Pose> poses_;
-  std::vector<double> inputs_;
 };
 
-class PointOnGrowingSphere final : public Constraint {
+class PointOnGrowingSphere final : public ActuatedConstraint {
  public:
   PointOnGrowingSphere(const Pose& platform_pose, double input)
-      : poses_{platform_pose}, inputs_{input} {}
-  /// One residual per measurement: pose k with input k.
-  PointOnGrowingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs);
+      : ActuatedConstraint({input}, false), poses_{platform_pose} {}
+  /// One residual per measurement: pose k with input k; `with_gain`: a last block, the gain.
+  PointOnGrowingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs,
+                       bool with_gain = false);
   std::string Name() const override { return "point-on-growing-sphere"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
-  std::vector<int> BlockSizes() const override { return {3, 3, 1}; }
-  std::vector<std::string> BlockRoles() const override { return {"s", "A", "L"}; }
-  void Evaluate(const double* const* blocks, double* residuals,
-                double* const* jacobians) const override;
+
+ protected:
+  std::vector<int> GeometryBlockSizes() const override { return {3, 3, 1}; }
+  std::vector<std::string> GeometryBlockRoles() const override { return {"s", "A", "L"}; }
+  void EvaluateScaled(const double* const* blocks, double gain, double* residuals,
+                      double* const* jacobians, double* d_scaled_input) const override;
 
  private:
   std::vector<Pose> poses_;
-  std::vector<double> inputs_;
 };
 
 }  // namespace pkmcal

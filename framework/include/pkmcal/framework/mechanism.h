@@ -27,6 +27,9 @@ struct MeasurementSet;
 struct CalibrationOptions {
   /// Adds the mechanism's joint refinement stage, if it declares one (`calibrate --refine`).
   bool refine = false;
+  /// Identifies every actuator's gain in the stages that identify its limb (`calibrate
+  /// --gains`; actuator_gains.h). Without it the gains stay as the model gives them.
+  bool gains = false;
 };
 
 /// Nullable outputs of Mechanism::EvaluateClosure, Ceres style: a null pointer is not wanted.

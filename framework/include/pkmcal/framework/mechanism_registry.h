@@ -21,8 +21,13 @@ struct MechanismType {
   std::string name;  ///< as in model files, e.g. "3-PRS"
   int num_actuators = 0;
   std::string source = "built-in";  ///< "built-in" or the plugin's path
+  /// What files and block names call one limb: "limb" (limbs[k], limbK.gain) or "leg".
+  /// CreateMechanism reads each limb's optional "gain" from the array "<chain>s" of the
+  /// geometry it builds from (actuator_gains.h).
+  std::string chain = "limb";
   /// Builds a machine from its model file's nominal parameters and, when present, its
-  /// identified geometry. Throws InputError / InvalidValueError through ModelNode.
+  /// identified geometry. Throws InputError / InvalidValueError through ModelNode. (The
+  /// actuator gains are the framework's: CreateMechanism adds them.)
   std::function<std::unique_ptr<Mechanism>(const ModelNode& nominal,
                                            const std::optional<ModelNode>& identified)>
       create;
@@ -56,7 +61,8 @@ class MechanismRegistry {
 };
 
 class ModelFile;
-/// Builds the machine a model file describes (identified geometry if present, else nominal).
+/// Builds the machine a model file describes (identified geometry if present, else nominal),
+/// as a GainedMechanism with the gains of that geometry's limbs (actuator_gains.h).
 std::unique_ptr<Mechanism> CreateMechanism(const MechanismRegistry& registry,
                                            const ModelFile& model);
 

@@ -24,6 +24,12 @@ class ModelWriter {
   void Set(std::string_view key, ModelWriter&& child);
   /// Appends the object `child` holds to the array at `key` (created when absent).
   void Append(std::string_view key, ModelWriter&& child);
+  /// Sets `key` to `value` in element `index` (0-based) of the array of objects at
+  /// `array_key`, which must exist and have that element (Error otherwise): how the framework
+  /// adds keys of its own (a limb's "gain") to what a mechanism wrote.
+  void SetInElement(std::string_view array_key, int index, std::string_view key, double value);
+  /// The number of elements of the array at `key` (0 when absent or not an array).
+  int ArraySize(std::string_view key) const;
 
   /// The object as JSON text (for ModelFile; not for mechanisms).
   std::string ToJson() const;

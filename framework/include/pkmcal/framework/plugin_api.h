@@ -22,8 +22,9 @@
 namespace pkmcal {
 
 /// The plugin ABI this framework implements. It changes whenever a change to the framework's
-/// public types or the descriptor breaks plugins built before it.
-inline constexpr int kPluginAbiVersion = 1;
+/// public types or the descriptor breaks plugins built before it. Version 2: actuator gains
+/// (CalibrationOptions::gains, MechanismType::chain, ActuatedConstraint).
+inline constexpr int kPluginAbiVersion = 2;
 
 /// The name of the entry point the host looks up.
 inline constexpr const char* kPluginEntryPointName = "pkmcal_plugin_descriptor";

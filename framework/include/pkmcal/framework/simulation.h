@@ -75,6 +75,10 @@ struct ExperimentOptions {
   /// reflector frames equal to its own frames.
   double perturb = 0.0;
   double reflector_height = 0.024;  ///< platform reflectors above the joints (m), if perturbed
+  /// Actuator gains off by 1 + N(0, perturb_gains^2) each (actuator_gains.h), drawn from a
+  /// stream of their own (seeded from `seed`), so the geometry, the reflectors and the noise
+  /// are those of the same seed without gain errors.
+  double perturb_gains = 0.0;
   std::uint64_t seed = 1;
 };
 
