@@ -304,6 +304,9 @@ TEST_CASE("PluginLoader: each kind of bad plugin is refused with the file and th
                                     path, kPluginAbiVersion + 1, kPluginAbiVersion)));
   }
   SECTION("an older ABI version (catches a guard that refuses only newer versions)") {
+    // Version 2 added actuator gains (CalibrationOptions::gains, MechanismType::chain): a
+    // plugin built before them (version 1) is refused.
+    CHECK(kPluginAbiVersion == 2);
     const std::string path = Plugin("pkmcal_test_plugin_older_abi");
     CHECK(LoadError(registry, path) ==
           fmt::format("plugin {}: built for pkmcal plugin ABI version {}, but this pkmcal "
@@ -348,6 +351,7 @@ TEST_CASE("PluginLoader: a plugin registers with its path, and its machines keep
     const MechanismType& type = registry.Find("6-PUS");
     CHECK(type.source == std::filesystem::absolute(path).lexically_normal().string());
     CHECK(type.num_actuators == 6);
+    CHECK(type.chain == "leg");  // its files' "legs" carry the gains (docs/gains.md)
     REQUIRE(type.topology);
     CHECK(type.topology->Summary() == "14 bodies, 18 joints, 6 limbs (P-U-S x6), mobility 6");
     ModelWriter nominal;

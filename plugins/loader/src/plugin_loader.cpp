@@ -176,6 +176,7 @@ MechanismType HostType(std::shared_ptr<const PluginTypeCode> code, const std::st
   type.source = source;
   type.default_input_range = plugin.default_input_range;
   type.topology = plugin.topology;
+  type.chain = plugin.chain;
   type.create = [code](const ModelNode& nominal, const std::optional<ModelNode>& identified) {
     std::unique_ptr<Mechanism> machine = IntoPlugin(code->type.source, "mechanism factory", [&] {
       return code->type.create(nominal, identified);
