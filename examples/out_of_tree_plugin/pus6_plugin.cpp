@@ -184,10 +184,8 @@ class Pus6 final : public Mechanism {
       plan->initial().AddScalar(Block(k, "l"), legs_[k].l);
       for (const std::string& name : LegBlocks(k)) blocks.push_back(name);
     }
-    std::vector<std::string> produced = blocks;
-    if (options.gains) {
-      for (int k = 0; k < 6; ++k) produced.push_back(GainBlockName("leg", k + 1));
-    }
+    // With --gains the stage identifies the six gains too.
+    const std::vector<std::string> produced = WithGainBlocks(blocks, "leg", 6, options);
     auto build = [data, options](const ParameterStore& parameters) {
       std::vector<SubProblem> parts(6);
       for (int k = 0; k < 6; ++k) {

@@ -14,6 +14,14 @@ std::string GainBlockName(std::string_view chain, int number) {
   return ChainBlockName(chain, number, "gain");
 }
 
+std::vector<std::string> WithGainBlocks(std::vector<std::string> blocks, std::string_view chain,
+                                        int chains, const CalibrationOptions& options) {
+  if (options.gains) {
+    for (int k = 1; k <= chains; ++k) blocks.push_back(GainBlockName(chain, k));
+  }
+  return blocks;
+}
+
 GainedMechanism::GainedMechanism(std::shared_ptr<const Mechanism> inner, Eigen::VectorXd gains,
                                  std::string chain)
     : inner_(std::move(inner)), gains_(std::move(gains)), chain_(std::move(chain)) {

@@ -143,12 +143,9 @@ std::unique_ptr<CalibrationPlan> MakePrs3CalibrationPlan(const Prs3Geometry& sta
       return parts;
     };
   };
-  // With --gains the stages that use the slider inputs identify their gains too.
+  // With --gains the stages that use the inputs identify their gains too.
   auto with_gains = [&options](std::vector<std::string> blocks) {
-    if (options.gains) {
-      for (int limb = 1; limb <= 3; ++limb) blocks.push_back(GainBlockName("limb", limb));
-    }
-    return blocks;
+    return WithGainBlocks(std::move(blocks), "limb", 3, options);
   };
   plan->AddStage({kLimbPlanesStage,
                   {},

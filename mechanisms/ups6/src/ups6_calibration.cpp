@@ -32,11 +32,10 @@ SubProblem LegSphereProblem(const ParameterStore& parameters, const MeasurementS
   return part;
 }
 
-std::vector<std::string> LegBlocks(bool gains) {
+std::vector<std::string> LegBlocks() {
   std::vector<std::string> names;
   for (int leg = 1; leg <= 6; ++leg) {
     for (const char* role : {"a", "b", "L"}) names.push_back(Block(leg, role));
-    if (gains) names.push_back(GainBlockName("leg", leg));
   }
   return names;
 }
@@ -55,8 +54,8 @@ std::unique_ptr<CalibrationPlan> MakeUps6CalibrationPlan(const Ups6Geometry& sta
   }
   plan->AddStage({kLegSpheresStage,
                   {},
-                  LegBlocks(false),
-                  LegBlocks(options.gains),
+                  LegBlocks(),
+                  WithGainBlocks(LegBlocks(), "leg", 6, options),
                   [data, options](const ParameterStore& parameters) {
                     std::vector<SubProblem> parts;
                     for (int leg = 1; leg <= 6; ++leg) {

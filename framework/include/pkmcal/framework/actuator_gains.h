@@ -32,6 +32,11 @@ namespace pkmcal {
 /// "limb2.gain": the name of chain `number`'s gain block (chains numbered from 1).
 std::string GainBlockName(std::string_view chain, int number);
 
+/// `blocks` and, with options.gains, the gain blocks of chains 1..`chains`: what a stage that
+/// calls TakeActuatorInput for every chain produces.
+std::vector<std::string> WithGainBlocks(std::vector<std::string> blocks, std::string_view chain,
+                                        int chains, const CalibrationOptions& options);
+
 /// A machine whose actuator k moves gains[k] q_k where `inner` uses q_k. `chain` names the
 /// limbs in files and block names ("limb" for limbs[k] and limbK.gain, "leg" for legs).
 class GainedMechanism final : public Mechanism {
