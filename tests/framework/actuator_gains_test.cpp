@@ -13,6 +13,7 @@
 #include "pkmcal/framework/forward_kinematics.h"
 #include "pkmcal/framework/model_file.h"
 #include "pkmcal/framework/optimizer.h"
+#include "pkmcal/framework/plan_building.h"
 #include "pkmcal/framework/pose_error.h"
 #include "pkmcal/framework/rotation.h"
 #include "pkmcal/framework/simulation.h"
@@ -285,4 +286,59 @@ TEST_CASE("Data that cannot determine a gain are refused naming the actuator", "
                          return what.find("actuator 2") != std::string::npos &&
                                 what.find("limb2.gain") != std::string::npos;
                        }));
+}
+
+namespace {
+
+// A mechanism whose plan never declares its inputs (as a plugin written before gains): every
+// call forwards to a 6-UPS, whose plan is built as without --gains.
+class UndeclaredInputs final : public Mechanism {
+ public:
+  explicit UndeclaredInputs(std::unique_ptr<Mechanism> inner) : inner_(std::move(inner)) {}
+  std::string name() const override { return "undeclared"; }
+  int num_actuators() const override { return inner_->num_actuators(); }
+  void EvaluateClosure(const Eigen::VectorXd& q, const Pose& pose, Vector6d* c,
+                       const ClosureJacobians& j) const override {
+    inner_->EvaluateClosure(q, pose, c, j);
+  }
+  Pose InitialGuess(const Eigen::VectorXd& q) const override { return inner_->InitialGuess(q); }
+  InverseKinematicsResult InverseKinematics(const Pose& pose) const override {
+    return inner_->InverseKinematics(pose);
+  }
+  void WriteIdentified(ModelWriter& identified) const override {
+    inner_->WriteIdentified(identified);
+  }
+  std::unique_ptr<Mechanism> ReExpressed(const Pose& base, const Pose& tool) const override {
+    return std::make_unique<UndeclaredInputs>(inner_->ReExpressed(base, tool));
+  }
+  std::unique_ptr<Mechanism> Perturbed(double scale, RandomStream& random) const override {
+    return std::make_unique<UndeclaredInputs>(inner_->Perturbed(scale, random));
+  }
+  std::unique_ptr<CalibrationPlan> MakeCalibrationPlan(std::shared_ptr<const MeasurementSet> data,
+                                                       const CalibrationOptions&) const override {
+    return inner_->MakeCalibrationPlan(std::move(data), CalibrationOptions{});
+  }
+  double PlatformRadius() const override { return inner_->PlatformRadius(); }
+  double BaseRadius() const override { return inner_->BaseRadius(); }
+
+ private:
+  std::unique_ptr<Mechanism> inner_;
+};
+
+}  // namespace
+
+TEST_CASE("--gains refuses a plan that identifies no gain, naming the actuator", "[gains]") {
+  const std::unique_ptr<Mechanism> ups6 = CreateMechanism(Registry(), DefaultModel("6-UPS"));
+  const GainedMechanism machine(
+      std::make_shared<UndeclaredInputs>(ups6->ReExpressed(Pose{}, Pose{})),
+      Eigen::VectorXd::Ones(6), "leg");
+  auto data = std::make_shared<MeasurementSet>();
+  CalibrationOptions options;
+  // Without --gains the plan is accepted, with the gains' starting values in it.
+  const std::unique_ptr<CalibrationPlan> plan = machine.MakeCalibrationPlan(data, options);
+  CHECK(plan->initial().Has("leg6.gain"));
+  CHECK(ScalarValue(plan->initial(), "leg6.gain") == 1.0);
+  options.gains = true;
+  CHECK_THROWS_WITH(machine.MakeCalibrationPlan(data, options),
+                    Catch::Contains("--gains") && Catch::Contains("actuator 1 (leg1.gain)"));
 }
