@@ -6,6 +6,7 @@
 
 #include "command_support.h"
 #include "commands.h"
+#include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/error.h"
@@ -160,6 +161,10 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
           "--refine fits each limb jointly (docs/benchmarks.md)\n",
           data->rows.size());
     }
+  }
+  if (const std::string gains = GainSummary(*calibration.identified, calibration.result);
+      !gains.empty()) {
+    fmt::print("gains: {}\n", gains);
   }
   fmt::print("wrote {}{}\n", options.out, report.empty() ? "" : " and " + options.report);
   return 0;

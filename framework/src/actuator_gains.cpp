@@ -14,6 +14,28 @@ std::string GainBlockName(std::string_view chain, int number) {
   return ChainBlockName(chain, number, "gain");
 }
 
+std::string GainSummary(const Mechanism& identified, const CalibrationResult& result) {
+  const auto* gained = dynamic_cast<const GainedMechanism*>(&identified);
+  if (!gained) return {};
+  std::string summary;
+  for (int k = 1; k <= gained->gains().size(); ++k) {
+    const std::string block = GainBlockName(gained->chain(), k);
+    double sd = -1.0;
+    for (const StageReport& stage : result.stages) {
+      for (const SubProblemReport& part : stage.parts) {
+        for (const auto& [name, values] : part.std_dev_by_block) {
+          if (name == block && values.size() == 1) sd = values[0];
+        }
+      }
+    }
+    if (sd < 0.0) continue;
+    if (!summary.empty()) summary += ", ";
+    summary +=
+        fmt::format("{}{} {:.6f} (sd {:.2g})", gained->chain(), k, gained->gains()[k - 1], sd);
+  }
+  return summary;
+}
+
 std::vector<std::string> WithGainBlocks(std::vector<std::string> blocks, std::string_view chain,
                                         int chains, const CalibrationOptions& options) {
   if (options.gains) {

@@ -51,6 +51,11 @@ for gains in plain gains; do
   expect_ok "$MECH: calibrate ${flag[*]:-(no --gains)}" -- "$P" calibrate "${PLUGIN[@]}" \
     --model m.json --data id.csv --refine "${flag[@]}" --out cal_$gains.json \
     --report report_$gains.json
+  if [ $gains = gains ]; then
+    if grep -Eq "^gains: ${CHAIN}1 [0-9.]+ \(sd [0-9.e-]+\)" "$OUT"; then
+      pass "$MECH: calibrate --gains prints the gains"
+    else fail "$MECH: calibrate --gains prints the gains" "$(tr '\n' '|' <"$OUT")"; fi
+  fi
   expect_json "$MECH: validate ($gains)" "assert j['fk_failures'] == 0" -- \
     "$P" validate "${PLUGIN[@]}" --model cal_$gains.json --data val.csv --json
   save_json $gains

@@ -32,6 +32,10 @@ namespace pkmcal {
 /// "limb2.gain": the name of chain `number`'s gain block (chains numbered from 1).
 std::string GainBlockName(std::string_view chain, int number);
 
+/// "leg1 0.93973 (sd 0.0022), leg2 ...": the identified machine's gains with the standard
+/// deviations of the last stage that identified each (empty when no stage identified one).
+std::string GainSummary(const Mechanism& identified, const CalibrationResult& result);
+
 /// `blocks` and, with options.gains, the gain blocks of chains 1..`chains`: what a stage that
 /// calls TakeActuatorInput for every chain produces.
 std::vector<std::string> WithGainBlocks(std::vector<std::string> blocks, std::string_view chain,
