@@ -51,6 +51,7 @@ GainedMechanism::GainedMechanism(std::shared_ptr<const Mechanism> inner, Eigen::
     throw Error(fmt::format("{}: {} gains for {} actuators", inner_->name(), gains_.size(),
                             inner_->num_actuators()));
   }
+  unit_ = (gains_.array() == 1.0).all();
 }
 
 Eigen::VectorXd GainedMechanism::Scaled(const Eigen::VectorXd& inputs) const {
@@ -59,16 +60,22 @@ Eigen::VectorXd GainedMechanism::Scaled(const Eigen::VectorXd& inputs) const {
 
 void GainedMechanism::EvaluateClosure(const Eigen::VectorXd& inputs, const Pose& pose, Vector6d* c,
                                       const ClosureJacobians& jacobians) const {
+  if (unit_) {  // the common case, without a copy of the inputs
+    inner_->EvaluateClosure(inputs, pose, c, jacobians);
+    return;
+  }
   inner_->EvaluateClosure(Scaled(inputs), pose, c, jacobians);
   // d c / d q = (d c / d(g q)) diag(g).
   if (jacobians.J_c_inputs) *jacobians.J_c_inputs = *jacobians.J_c_inputs * gains_.asDiagonal();
 }
 
 Pose GainedMechanism::InitialGuess(const Eigen::VectorXd& inputs) const {
+  if (unit_) return inner_->InitialGuess(inputs);
   return inner_->InitialGuess(Scaled(inputs));
 }
 
 bool GainedMechanism::InWorkingAssemblyMode(const Eigen::VectorXd& inputs, const Pose& pose) const {
+  if (unit_) return inner_->InWorkingAssemblyMode(inputs, pose);
   return inner_->InWorkingAssemblyMode(Scaled(inputs), pose);
 }
 
@@ -87,13 +94,13 @@ std::optional<Pose> GainedMechanism::CompletePose(const Eigen::VectorXd& indepen
 
 InverseKinematicsResult GainedMechanism::InverseKinematics(const Pose& pose) const {
   InverseKinematicsResult result = inner_->InverseKinematics(pose);
-  if (result.ok) result.inputs = result.inputs.cwiseQuotient(gains_);
+  if (result.ok && !unit_) result.inputs = result.inputs.cwiseQuotient(gains_);
   return result;
 }
 
 void GainedMechanism::WriteIdentified(ModelWriter& identified) const {
   inner_->WriteIdentified(identified);
-  if ((gains_.array() == 1.0).all()) return;  // the default: files stay as they were
+  if (unit_) return;  // the default: files stay as they were
   const std::string key = chain_ + "s";
   if (identified.ArraySize(key) != gains_.size()) {
     throw Error(

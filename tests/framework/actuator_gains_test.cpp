@@ -327,7 +327,8 @@ class UndeclaredInputs final : public Mechanism {
 
 }  // namespace
 
-TEST_CASE("--gains refuses a plan that identifies no gain, naming the actuator", "[gains]") {
+TEST_CASE("A plan that identifies no gain is refused with --gains, naming the actuator",
+          "[gains]") {
   const std::unique_ptr<Mechanism> ups6 = CreateMechanism(Registry(), DefaultModel("6-UPS"));
   const GainedMechanism machine(
       std::make_shared<UndeclaredInputs>(ups6->ReExpressed(Pose{}, Pose{})),

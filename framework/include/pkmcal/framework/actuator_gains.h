@@ -90,6 +90,7 @@ class GainedMechanism final : public Mechanism {
   std::shared_ptr<const Mechanism> inner_;
   Eigen::VectorXd gains_;
   std::string chain_;
+  bool unit_ = false;  ///< every gain exactly 1: calls pass straight through
 };
 
 /// `machine` with these gains: its inner machine re-wrapped when it is a GainedMechanism.
