@@ -7,6 +7,7 @@
 #include "command_support.h"
 #include "commands.h"
 #include "held_out_errors.h"
+#include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/error.h"
@@ -81,6 +82,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   CalibrationOptions calibration_options;
   // The whole plan unless --seed-only (--refine changes nothing).
   calibration_options.refine = !options.seed_only;
+  calibration_options.gains = options.gains;
   if (options.threads < 1 || options.threads > kMaxThreads) {
     throw UsageError(fmt::format("--threads: {} is outside [1, {}]", options.threads, kMaxThreads));
   }
@@ -139,6 +141,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   provenance.Set("optimizer", optimizer->Name());
   provenance.Set("refine", calibration_options.refine ? "yes" : "no");
   provenance.Set("plan", options.seed_only ? "seed-only" : "whole");
+  if (options.gains) provenance.Set("gains", "identified");
   const ModelFile out = model.file.WithIdentified(std::move(identified))
                             .WithExtra("calibration", std::move(provenance));
   std::string report;
@@ -163,6 +166,10 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
     }
   }
   PrintHeldOutErrors(held_out_errors, options);
+  if (const std::string gains = GainSummary(*calibration.identified, calibration.result);
+      !gains.empty()) {
+    fmt::print("gains: {}\n", gains);
+  }
   fmt::print("wrote {}{}\n", options.out, report.empty() ? "" : " and " + options.report);
   return 0;
 }

@@ -38,6 +38,7 @@ struct SimulateOptions {
   int grid = 6;
   double range = -1.0;  // < 0: the mechanism's default
   double noise = 0.0, perturb = 0.0;
+  double perturb_gains = 0.0;  // sigma of the relative gain errors (docs/gains.md)
   unsigned long long seed = 1;
 };
 int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& options);
@@ -61,6 +62,7 @@ struct CalibrateOptions {
   bool seed_only = false;         // the seed's staged steps alone (CalibrationOptions::refine off)
   std::string validate;           // a held-out measurement file to validate the model on
   int cross_validate = 0;         // K-fold cross-validation (0: none)
+  bool gains = false;             // identify the actuator gains (docs/gains.md)
   bool keep_unconverged = false;  // write the model of a calibration that is not sound
   int threads = 1;
 };
