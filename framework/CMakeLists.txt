@@ -18,12 +18,14 @@ add_library(pkmcal_framework
   src/simulation.cpp
   src/manifold.cpp
   src/parameter_block.cpp
+  src/robust_loss.cpp
   src/least_squares_problem.cpp
   src/optimizer.cpp
   src/optimizer_registry.cpp
   src/identification_analysis.cpp
   src/calibration_plan.cpp
   src/calibration.cpp
+  src/robust_calibration.cpp
   src/calibration_methods.cpp
   src/plan_building.cpp
   src/thread_pool.cpp

@@ -32,6 +32,7 @@ add_executable(pkmcal_tests
   framework/normal_matrix_test.cpp
   framework/optimizer_conformance_test.cpp
   framework/optimizer_control_flow_test.cpp
+  framework/robust_loss_test.cpp
   constraints/constraint_conformance_test.cpp
   mechanisms/prs3_kinematics_test.cpp
   mechanisms/prs3_validation_test.cpp
@@ -42,6 +43,7 @@ add_executable(pkmcal_tests
   mechanisms/fk_assembly_mode_test.cpp
   mechanisms/rps3_test.cpp
   mechanisms/ups6_test.cpp
+  mechanisms/robust_calibration_test.cpp
   plugins/nlopt_optimizer_test.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

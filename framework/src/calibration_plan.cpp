@@ -178,6 +178,21 @@ int FirstBadResidual(const LeastSquaresProblem& problem, double absurd, std::str
   return -1;
 }
 
+// The report's per-row residual norms and weights at the problem's current point.
+void RecordRows(const LeastSquaresProblem& problem, int rows, SubProblemReport* report) {
+  if (rows <= 0) return;
+  const Eigen::VectorXd& r = problem.EvaluateInPlace().residuals;
+  const Eigen::VectorXd s = problem.RowSquaredNorms(r, rows);
+  report->row_residual_norms.assign(s.data(), s.data() + s.size());
+  for (double& x : report->row_residual_norms) x = std::sqrt(x);
+  const std::vector<int> row_of = problem.ResidualRows(rows);
+  report->row_block_size =
+      static_cast<int>(std::count_if(row_of.begin(), row_of.end(), [](int k) { return k >= 0; })) /
+      rows;
+  const Eigen::VectorXd w = problem.RowWeights(r);
+  report->row_weights.assign(w.data(), w.data() + w.size());
+}
+
 }  // namespace
 
 CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimizer,
@@ -229,9 +244,13 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
       SubProblemReport& part_report = report.parts[k];
       part_report.label = part.label;
       part_report.limb = part.limb;
+      const int rows = options.data ? static_cast<int>(options.data->rows.size()) : 0;
+      if (options.loss && rows > 0)
+        part.problem->SetRowLoss(options.loss(stage.name, part.limb), rows);
       part_report.summary = optimizer.Solve(*part.problem, options.solver);
       part_report.analysis = AnalyzeIdentification(*part.problem);
       part_report.std_dev_by_block = GroupByBlock(*part.problem, part_report.analysis.std_dev);
+      RecordRows(*part.problem, rows, &part_report);
     };
     int residuals = 0;
     for (const SubProblem& part : parts) residuals += part.problem->NumResiduals();

@@ -236,6 +236,75 @@ void LeastSquaresProblem::RestoreState(const std::vector<Eigen::VectorXd>& state
   for (size_t f = 0; f < free_blocks_.size(); ++f) free_blocks_[f]->value = state[f];
 }
 
+void LeastSquaresProblem::SetRowLoss(std::shared_ptr<const RobustLoss> loss, int rows) {
+  if (loss && rows < 1) {
+    throw std::invalid_argument(fmt::format("a loss over {} rows", rows));
+  }
+  loss_ = std::move(loss);
+  loss_rows_ = loss_ ? rows : 0;
+}
+
+std::vector<int> LeastSquaresProblem::ResidualRows(int rows) const {
+  std::vector<int> row_of(static_cast<size_t>(num_residuals_), -1);
+  int offset = 0;
+  for (const Term& term : terms_) {
+    const int m = term.constraint->NumResiduals();
+    if (rows > 0 && m % rows == 0) {
+      const int per_row = m / rows;
+      for (int i = 0; i < m; ++i) row_of[static_cast<size_t>(offset + i)] = i / per_row;
+    }
+    offset += m;
+  }
+  return row_of;
+}
+
+Eigen::VectorXd LeastSquaresProblem::RowSquaredNorms(const Eigen::VectorXd& r, int rows) const {
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(std::max(rows, 0));
+  const std::vector<int> row_of = ResidualRows(rows);
+  for (Eigen::Index i = 0; i < r.size() && i < static_cast<Eigen::Index>(row_of.size()); ++i) {
+    if (row_of[static_cast<size_t>(i)] >= 0) s[row_of[static_cast<size_t>(i)]] += r[i] * r[i];
+  }
+  return s;
+}
+
+double LeastSquaresProblem::Cost(const Eigen::VectorXd& r) const {
+  if (!loss_) return 0.5 * r.squaredNorm();
+  const std::vector<int> row_of = ResidualRows(loss_rows_);
+  const Eigen::VectorXd s = RowSquaredNorms(r, loss_rows_);
+  double plain = 0.0;
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    if (row_of[static_cast<size_t>(i)] < 0) plain += r[i] * r[i];
+  }
+  double robust = 0.0;
+  for (Eigen::Index k = 0; k < s.size(); ++k) robust += loss_->Rho(s[k]);
+  return 0.5 * (robust + plain);
+}
+
+Eigen::VectorXd LeastSquaresProblem::RowWeights(const Eigen::VectorXd& r) const {
+  if (!loss_) return Eigen::VectorXd::Ones(0);
+  const Eigen::VectorXd s = RowSquaredNorms(r, loss_rows_);
+  Eigen::VectorXd w(s.size());
+  for (Eigen::Index k = 0; k < s.size(); ++k) w[k] = loss_->Weight(s[k]);
+  return w;
+}
+
+Eigen::VectorXd LeastSquaresProblem::ResidualWeights(const Eigen::VectorXd& r) const {
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(r.size());
+  if (!loss_) return w;
+  const std::vector<int> row_of = ResidualRows(loss_rows_);
+  const Eigen::VectorXd row_weights = RowWeights(r);
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    if (row_of[static_cast<size_t>(i)] >= 0) w[i] = row_weights[row_of[static_cast<size_t>(i)]];
+  }
+  return w;
+}
+
+double MeritRms(const LeastSquaresProblem& problem, const Eigen::VectorXd& r) {
+  if (r.size() == 0) return 0.0;
+  if (!problem.loss()) return std::sqrt(r.squaredNorm() / r.size());
+  return std::sqrt(2.0 * problem.Cost(r) / r.size());
+}
+
 Eigen::MatrixXd NormalMatrix(const Eigen::MatrixXd& J) {
   const Eigen::Index m = J.rows(), n = J.cols();
   // Each column's rows from its first to its last nonzero: the terms of a problem are stacked

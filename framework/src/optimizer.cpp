@@ -60,6 +60,22 @@ Eigen::VectorXd SolveNormal(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) 
   return A.colPivHouseholderQr().solve(b);
 }
 
+// The RMS the optimizer's decisions use: the plain RMS, or with a robust loss the merit RMS of
+// the robust cost (MeritRms).
+double Merit(const LeastSquaresProblem& problem, const Eigen::VectorXd& r) {
+  return problem.loss() ? MeritRms(problem, r) : Rms(r);
+}
+
+// The normal equations of one iteratively reweighted least-squares step: J^T W J and J^T W r
+// with W the rows' weights rho'(|r_row|^2) at the current point.
+void WeightedNormal(const LeastSquaresProblem& problem, const Eigen::VectorXd& r,
+                    const Eigen::MatrixXd& J, Eigen::MatrixXd* normal, Eigen::VectorXd* gradient) {
+  const Eigen::VectorXd root = problem.ResidualWeights(r).cwiseSqrt();
+  const Eigen::MatrixXd weighted = root.asDiagonal() * J;
+  *normal = NormalMatrix(weighted);
+  *gradient = weighted.transpose() * root.cwiseProduct(r);
+}
+
 }  // namespace
 
 SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
@@ -74,14 +90,27 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
   // The problem's own residuals and Jacobian, by reference: each evaluation overwrites them.
   const LeastSquaresProblem::EvaluationRef evaluation = problem.EvaluateInPlace();
   ++summary.evaluations;
-  double rms = Rms(evaluation.residuals);
-  summary.rms_history.push_back(rms);
+  // With a robust loss each step is one of iteratively reweighted least squares (the weights
+  // at the current point), and the line search and stopping rule work on the robust cost;
+  // rms_history stays the plain RMS of the residuals.
+  const bool robust = problem.loss() != nullptr;
+  double rms = Merit(problem, evaluation.residuals);
+  summary.rms_history.push_back(Rms(evaluation.residuals));
   summary.termination = Termination::kMaxIterations;
   summary.message = "max-iterations";
+  Eigen::MatrixXd weighted_normal;
+  Eigen::VectorXd weighted_gradient;
   while (summary.iterations < options.max_iterations) {
     // Eqs. (11), (15): the full Gauss-Newton step, in the tangent space.
-    const Eigen::VectorXd step = -SolveNormal(
-        problem.NormalMatrixInPlace(), evaluation.jacobian.transpose() * evaluation.residuals);
+    if (robust) {
+      WeightedNormal(problem, evaluation.residuals, evaluation.jacobian, &weighted_normal,
+                     &weighted_gradient);
+    }
+    const Eigen::VectorXd step =
+        robust
+            ? Eigen::VectorXd(-SolveNormal(weighted_normal, weighted_gradient))
+            : Eigen::VectorXd(-SolveNormal(problem.NormalMatrixInPlace(),
+                                           evaluation.jacobian.transpose() * evaluation.residuals));
     if (!step.allFinite()) {
       summary.termination = Termination::kFailure;
       summary.message = "non-finite Gauss-Newton step";
@@ -92,7 +121,7 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
     ++summary.iterations;
     problem.EvaluateInPlace();  // refreshes `evaluation`: the same storage, the new point
     ++summary.evaluations;
-    double new_rms = Rms(evaluation.residuals);
+    double new_rms = Merit(problem, evaluation.residuals);
     // The full step is taken as the seed takes it whenever it does not raise the cost (or
     // raises it by no more than kTolerableRise, or the stopping rule holds). Far from the solution
     // the linearisation can overshoot: then the step is halved until the cost falls (a backtracking
@@ -119,9 +148,9 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
       problem.Plus(fraction * step);
       problem.EvaluateInPlace();
       ++summary.evaluations;
-      new_rms = Rms(evaluation.residuals);
+      new_rms = Merit(problem, evaluation.residuals);
     }
-    summary.rms_history.push_back(new_rms);
+    summary.rms_history.push_back(robust ? Rms(evaluation.residuals) : new_rms);
     if (fraction == 1.0 && Converged(step, rms, new_rms, options)) {
       summary.termination = Termination::kConverged;
       summary.message = "converged";
@@ -145,13 +174,22 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
   Eigen::MatrixXd J;
   problem.Evaluate(&r, &J);
   ++summary.evaluations;
-  double cost = 0.5 * r.squaredNorm();
+  // With a robust loss: the robust cost, and the normal equations of iteratively reweighted
+  // least squares at each accepted point (rms_history stays the plain RMS).
+  const bool robust = problem.loss() != nullptr;
+  double cost = problem.Cost(r);
   summary.rms_history.push_back(Rms(r));
   summary.termination = Termination::kMaxIterations;
   summary.message = "max-iterations";
 
-  Eigen::MatrixXd JtJ = NormalMatrix(J);
-  Eigen::VectorXd g = J.transpose() * r;
+  Eigen::MatrixXd JtJ;
+  Eigen::VectorXd g;
+  if (robust) {
+    WeightedNormal(problem, r, J, &JtJ, &g);
+  } else {
+    JtJ = NormalMatrix(J);
+    g = J.transpose() * r;
+  }
   // Damping relative to the (Marquardt-scaled) normal matrix. Calibration problems are
   // nearly linear near their start but ill-conditioned (scaled normal-matrix condition up to
   // ~1e8): a large initial damping would throttle the weak directions for many iterations,
@@ -174,23 +212,27 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
     problem.Plus(step);
     problem.Evaluate(&trial_r, nullptr);
     ++summary.evaluations;
-    const double trial_cost = 0.5 * trial_r.squaredNorm();
+    const double trial_cost = problem.Cost(trial_r);
     // Predicted decrease of the quadratic model: -(g.step + 1/2 step' JtJ step).
     const double predicted = -(g.dot(step) + 0.5 * step.dot(JtJ * step));
     const double rho = predicted > 0 ? (cost - trial_cost) / predicted : -1.0;
     if (std::isfinite(trial_cost) && trial_cost <= cost && rho > 0) {
       ++summary.iterations;
       rejections = 0;
-      const double rms_before = Rms(r);
+      const double merit_before = Merit(problem, r);
       problem.Evaluate(&r, &J);
       ++summary.evaluations;
       summary.rms_history.push_back(Rms(r));
-      cost = 0.5 * r.squaredNorm();
-      JtJ = NormalMatrix(J);
-      g = J.transpose() * r;
+      cost = problem.Cost(r);
+      if (robust) {
+        WeightedNormal(problem, r, J, &JtJ, &g);
+      } else {
+        JtJ = NormalMatrix(J);
+        g = J.transpose() * r;
+      }
       lambda = std::max(1e-15, lambda * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)));
       nu = 2.0;
-      if (Converged(step, rms_before, summary.rms_history.back(), options)) {
+      if (Converged(step, merit_before, Merit(problem, r), options)) {
         summary.termination = Termination::kConverged;
         summary.message = "converged";
         return summary;

@@ -105,8 +105,8 @@ class Objective {
       return false;
     }
     ++summary_.evaluations;
-    best_cost_ = 0.5 * r_.squaredNorm();
-    summary_.rms_history.push_back(RmsOfCost(best_cost_, problem_.NumResiduals()));
+    best_cost_ = problem_.Cost(r_);
+    summary_.rms_history.push_back(HistoryRms(best_cost_));
     if (!std::isfinite(best_cost_)) {
       failure_ = "non-finite residual (NaN or inf) at the starting point";
       return false;
@@ -139,7 +139,7 @@ class Objective {
                  ": " + e.what();
       return RoundStart::kFailed;
     }
-    const double g_max = (J_.transpose() * r_).lpNorm<Eigen::Infinity>();
+    const double g_max = (J_.transpose() * WeightedResiduals()).lpNorm<Eigen::Infinity>();
     if (!std::isfinite(g_max)) {
       failure_ = "non-finite gradient at evaluation " + std::to_string(summary_.evaluations);
       return RoundStart::kFailed;
@@ -157,7 +157,7 @@ class Objective {
       const Eigen::VectorXd delta = Eigen::Map<const Eigen::VectorXd>(x, n);
       problem_.Plus(delta);
       problem_.Evaluate(&r_, grad ? &J_ : nullptr);
-      const double cost = 0.5 * r_.squaredNorm();
+      const double cost = problem_.Cost(r_);
       if (!std::isfinite(cost)) {
         return Stop(n, grad,
                     "non-finite residual (NaN or inf) at evaluation " +
@@ -176,7 +176,7 @@ class Objective {
         best_state_ = problem_.SaveState();
         round_step_ = delta.lpNorm<Eigen::Infinity>();
         ++summary_.iterations;
-        summary_.rms_history.push_back(RmsOfCost(cost, problem_.NumResiduals()));
+        summary_.rms_history.push_back(HistoryRms(cost));
       }
       return scale_ * cost;
     } catch (const std::exception& e) {
@@ -215,6 +215,18 @@ class Objective {
   const std::vector<Chart>& charts() const { return charts_; }
 
  private:
+  // The residuals r_ times their IRLS weights: J^T of it is the gradient of the cost, robust
+  // (sum of rho'(|r_row|^2) J_row^T r_row) or not (J^T r).
+  Eigen::VectorXd WeightedResiduals() const {
+    if (!problem_.loss()) return r_;
+    return problem_.ResidualWeights(r_).cwiseProduct(r_);
+  }
+  // What rms_history records at cost `cost` (r_ evaluated there): the RMS of the residuals.
+  double HistoryRms(double cost) const {
+    if (!problem_.loss()) return RmsOfCost(cost, problem_.NumResiduals());
+    return r_.size() > 0 ? std::sqrt(r_.squaredNorm() / static_cast<double>(r_.size())) : 0.0;
+  }
+
   double Stop(unsigned n, double* grad, std::string why) {
     if (failure_.empty()) failure_ = std::move(why);
     if (grad) std::fill(grad, grad + n, 0.0);
@@ -227,7 +239,7 @@ class Objective {
   // chain rule gives d f / d delta = T^T J^T r, T = d e / d delta' at delta' = delta: identity
   // for Euclidean blocks and at delta = 0, else by central differences of the manifold maps.
   Eigen::VectorXd ChartGradient(const Eigen::VectorXd& delta) const {
-    const Eigen::VectorXd g_x = J_.transpose() * r_;
+    const Eigen::VectorXd g_x = J_.transpose() * WeightedResiduals();
     Eigen::VectorXd g = g_x;
     for (size_t b = 0; b < charts_.size(); ++b) {
       const Chart& chart = charts_[b];

@@ -88,6 +88,10 @@ struct SubProblemReport {
   IdentificationAnalysis analysis;
   /// Tangent-coordinate standard deviations grouped by block (the report's `std_dev`).
   std::vector<std::pair<std::string, std::vector<double>>> std_dev_by_block;
+  /// At the solution, per row of PlanRunOptions::data (empty without it): the norm of the row's
+  /// residual block (LeastSquaresProblem::SetRowLoss) and, with a loss, its weight rho'.
+  std::vector<double> row_residual_norms, row_weights;
+  int row_block_size = 0;  ///< residuals per row in this sub-problem
 };
 
 struct StageReport {
@@ -123,6 +127,9 @@ struct PlanRunOptions {
   /// error but a bad value in the data: InputError naming the row. Non-finite residuals
   /// are always refused. Calibrate sets it from the machine's size.
   double absurd_residual = std::numeric_limits<double>::infinity();
+  /// A robust loss on each sub-problem's row blocks (LeastSquaresProblem::SetRowLoss over the
+  /// rows of `data`), by stage name and limb; unset, or a null loss, leaves plain squares.
+  std::function<std::shared_ptr<const RobustLoss>(const std::string& stage, int limb)> loss;
 };
 
 /// Runs the plan's stages in order with `optimizer`. Throws DegenerateDataError before

@@ -13,6 +13,7 @@
 
 #include "pkmcal/framework/constraint.h"
 #include "pkmcal/framework/parameter_block.h"
+#include "pkmcal/framework/robust_loss.h"
 
 namespace pkmcal {
 
@@ -80,6 +81,27 @@ class LeastSquaresProblem {
 
   ParameterStore& store() const { return *store_; }
 
+  // Robust losses over rows (robust_loss.h). A term whose residual count is a multiple of
+  // `rows` stacks its residuals row by row (PlanRunOptions::data); a row's residual block is
+  // all such residuals of that row, over every such term of the problem. With a loss the cost
+  // is 1/2 sum_rows rho(|r_row|^2) + 1/2 |r_other|^2 (the residuals of terms that do not stack
+  // over the rows, e.g. priors, stay plain squares); without one, 1/2 |r|^2.
+
+  /// Sets the loss (nullptr: plain squares) and the row count; rows >= 1 with a loss.
+  void SetRowLoss(std::shared_ptr<const RobustLoss> loss, int rows);
+  const RobustLoss* loss() const { return loss_.get(); }
+  /// The row of each residual (0-based), -1 for a residual of a term that does not stack over
+  /// `rows` rows.
+  std::vector<int> ResidualRows(int rows) const;
+  /// |r_row|^2 for each of `rows` rows, from residuals `r` of this problem.
+  Eigen::VectorXd RowSquaredNorms(const Eigen::VectorXd& r, int rows) const;
+  /// The cost at residuals `r`: exactly 0.5 * r.squaredNorm() without a loss.
+  double Cost(const Eigen::VectorXd& r) const;
+  /// Each residual's IRLS weight rho'(|r_row|^2) at residuals `r` (1 outside the rows).
+  Eigen::VectorXd ResidualWeights(const Eigen::VectorXd& r) const;
+  /// Each row's weight rho'(|r_row|^2) at residuals `r` (all 1 without a loss).
+  Eigen::VectorXd RowWeights(const Eigen::VectorXd& r) const;
+
  private:
   struct Term {
     std::shared_ptr<const Constraint> constraint;
@@ -117,6 +139,8 @@ class LeastSquaresProblem {
   std::vector<int> free_offsets_;
   int num_residuals_ = 0;
   int tangent_size_ = 0;
+  std::shared_ptr<const RobustLoss> loss_;
+  int loss_rows_ = 0;
   mutable int max_blocks_per_term_ = 0;
   mutable int max_jacobian_size_ = 0;
 };
@@ -125,5 +149,9 @@ class LeastSquaresProblem {
 /// shape of every limb-wise calibration problem), as column dot products: for these shapes
 /// cheaper than a general or rank-update product, which packs the whole matrix first.
 Eigen::MatrixXd NormalMatrix(const Eigen::MatrixXd& J);
+
+/// The problem's merit as an RMS (m): sqrt(2 Cost(r) / residuals), exactly the RMS of `r`
+/// without a loss. Optimizers take their decisions (line search, stopping rule) on it.
+double MeritRms(const LeastSquaresProblem& problem, const Eigen::VectorXd& r);
 
 }  // namespace pkmcal

@@ -12,6 +12,10 @@
 // manifold maps (no residual evaluations; Euclidean blocks skip it). That matrix is
 // invertible, so the gradient vanishes exactly where J^T r does.
 //
+// Robust losses: with a loss on the problem (LeastSquaresProblem::SetRowLoss) the cost is the
+// robustified one, LeastSquaresProblem::Cost (1/2 sum of rho(|r_row|^2)), and the gradient its
+// exact one, J^T W r with W the rows' weights rho'; rms_history stays the plain RMS.
+//
 // Re-centring: NLopt runs in rounds. Each round starts at delta = 0 around the best point so
 // far, with at most 200 (n + 1) evaluations (n = TangentSize) and NLopt's xtol_abs =
 // step_tolerance, ftol_rel = relative_rms_tolerance, initial step 1e-4 (m or rad) per
