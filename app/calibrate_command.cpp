@@ -12,6 +12,7 @@
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/framework/thread_pool.h"
+#include "robust_options.h"
 
 namespace pkmcal::app {
 namespace {
@@ -64,6 +65,8 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                  const CalibrateOptions& options) {
   // A bad optimizer name is a usage error before any file is read or written.
   const std::unique_ptr<Optimizer> optimizer = optimizers.Create(options.optimizer);
+  const RobustRequest robust{options.robust, options.loss, options.loss_scale};
+  const std::shared_ptr<const RobustLoss> loss = CheckRobustRequest(robust);
   // Outputs that cannot be written, or clash with each other or an input, fail before the fit.
   const std::vector<std::string> inputs = CommandInputs(mechanisms, {options.model, options.data});
   CheckOutputs({options.out, options.report}, inputs);
@@ -84,14 +87,16 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
     pool = std::make_unique<ThreadPool>(options.threads - 1);  // the caller works too
     run_options.pool = pool.get();
   }
-  const Calibration calibration = [&] {
+  RobustOutcome outcome = [&] {
     try {
-      return Calibrate(*model.mechanism, data, *optimizer, calibration_options, run_options);
+      return CalibrateAsRequested(robust, loss, *model.mechanism, data, *optimizer,
+                                  calibration_options, run_options);
     } catch (const ConvergenceError& e) {
       throw ConvergenceError(std::string(e.what()) +
                              " (--keep-unconverged writes the model all the same)");
     }
   }();
+  const Calibration& calibration = outcome.calibration;
 
   // A failed sub-problem (non-finite values) leaves no model to write, kept or not.
   for (const StageReport& stage : calibration.result.stages) {
@@ -123,15 +128,24 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   provenance.Set("rows", static_cast<double>(data->rows.size()));
   provenance.Set("optimizer", optimizer->Name());
   provenance.Set("refine", options.refine ? "yes" : "no");
+  if (outcome.screened) provenance.Set("rows_used", static_cast<double>(outcome.rows_used));
   const ModelFile out = model.file.WithIdentified(std::move(identified))
                             .WithExtra("calibration", std::move(provenance));
   std::string report;
   if (!options.report.empty()) {
-    report =
-        OutputJson(ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result), 2) +
-        "\n";
+    nlohmann::json json =
+        ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result);
+    if (outcome.screened) {
+      json["outliers"] = OutliersJson(outcome.outliers);
+      json["rows_used"] = outcome.rows_used;
+    }
+    report = OutputJson(json, 2) + "\n";
   }
   WriteOutputs({{options.out, out.Format()}, {options.report, report}}, inputs);
+  if (const std::string line = OutlierLine(robust, outcome, static_cast<int>(data->rows.size()));
+      !line.empty()) {
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
 
   fmt::print("calibrated {} from {} rows of {} with {}\n", model.mechanism->name(),
              data->rows.size(), options.data, optimizer->Name());

@@ -58,6 +58,8 @@ struct CalibrateOptions {
   bool refine = false;
   bool keep_unconverged = false;  // write the model of a calibration that is not sound
   int threads = 1;
+  bool robust = false;           // --robust (docs/robust.md)
+  std::string loss, loss_scale;  // --loss NAME --loss-scale S; empty: not given
 };
 /// The bound of `calibrate --threads` (a usage error above it): more threads than sub-problems
 /// gain nothing, and each costs a stack.

@@ -161,6 +161,11 @@ int main(int argc, char** argv) {
   cal_cmd->add_flag("--keep-unconverged", calibrate.keep_unconverged,
                     "Write the model even when a sub-problem did not converge or the model "
                     "fails forward kinematics on identify rows (exit 0, a warning on stderr)");
+  cal_cmd->add_flag("--robust", calibrate.robust,
+                    "Data with blunders: find them, name them, leave them out (docs/robust.md)");
+  cal_cmd->add_option("--loss", calibrate.loss,
+                      "Robust loss on each row's residuals: huber, soft_l1, cauchy or tukey");
+  cal_cmd->add_option("--loss-scale", calibrate.loss_scale, "The loss's scale (m; needs --loss)");
   cal_cmd->callback(
       [&] { run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); }; });
 

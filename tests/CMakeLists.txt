@@ -64,6 +64,8 @@ foreach(section csv model usage kinematics calibrate simulate bench)
   set_tests_properties(cli.${section} PROPERTIES LABELS cli)
 endforeach()
 # `pkmcal import` (docs/import-map.md) on the real example and on bad maps and values.
+add_test(NAME cli.robust
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/robust_test.sh $<TARGET_FILE:pkmcal>)
 add_test(NAME cli.import
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_test.sh $<TARGET_FILE:pkmcal>
           ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
