@@ -1,5 +1,7 @@
 #include "pkmcal/framework/robust_calibration.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/normal.hpp>
@@ -170,7 +172,12 @@ RobustCalibration CalibrateRobust(const Mechanism& start,
       const std::shared_ptr<const MeasurementSet> kept = Subset(*data, left_out);
       PlanRunOptions refit = plain;
       refit.data = kept;
-      out.calibration = Calibrate(start, kept, optimizer, options, refit);
+      try {
+        out.calibration = Calibrate(start, kept, optimizer, options, refit);
+      } catch (const DegenerateDataError& e) {
+        throw DegenerateDataError(fmt::format("--robust left {} of {} rows out as blunders: {}",
+                                              outliers.size(), rows, e.what()));
+      }
       out.rows_used = static_cast<int>(kept->rows.size());
     }
     out.outliers = std::move(outliers);
