@@ -250,7 +250,7 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
       part_report.summary = optimizer.Solve(*part.problem, options.solver);
       part_report.analysis = AnalyzeIdentification(*part.problem);
       part_report.std_dev_by_block = GroupByBlock(*part.problem, part_report.analysis.std_dev);
-      RecordRows(*part.problem, rows, &part_report);
+      if (options.loss) RecordRows(*part.problem, rows, &part_report);
     };
     int residuals = 0;
     for (const SubProblem& part : parts) residuals += part.problem->NumResiduals();

@@ -88,8 +88,9 @@ struct SubProblemReport {
   IdentificationAnalysis analysis;
   /// Tangent-coordinate standard deviations grouped by block (the report's `std_dev`).
   std::vector<std::pair<std::string, std::vector<double>>> std_dev_by_block;
-  /// At the solution, per row of PlanRunOptions::data (empty without it): the norm of the row's
-  /// residual block (LeastSquaresProblem::SetRowLoss) and, with a loss, its weight rho'.
+  /// With PlanRunOptions::loss set (empty otherwise), at the solution, per row of
+  /// PlanRunOptions::data: the norm of the row's residual block (LeastSquaresProblem::
+  /// SetRowLoss) and its weight rho' (no weights where the loss function gave no loss).
   std::vector<double> row_residual_norms, row_weights;
   int row_block_size = 0;  ///< residuals per row in this sub-problem
 };

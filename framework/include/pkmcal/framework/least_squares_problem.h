@@ -99,7 +99,7 @@ class LeastSquaresProblem {
   double Cost(const Eigen::VectorXd& r) const;
   /// Each residual's IRLS weight rho'(|r_row|^2) at residuals `r` (1 outside the rows).
   Eigen::VectorXd ResidualWeights(const Eigen::VectorXd& r) const;
-  /// Each row's weight rho'(|r_row|^2) at residuals `r` (all 1 without a loss).
+  /// Each row's weight rho'(|r_row|^2) at residuals `r` (empty without a loss).
   Eigen::VectorXd RowWeights(const Eigen::VectorXd& r) const;
 
  private:
