@@ -2,7 +2,7 @@
 # `calibrate --robust` and `--loss NAME --loss-scale S` (docs/robust.md) on simulated machines
 # with known truth and known planted blunders, for the 3-PRS and the 3-RPS:
 #
-#   bash tests/cli/robust_test.sh PATH_TO_PKMCAL
+#   bash tests/cli/robust_test.sh PATH_TO_PKMCAL [PLUGIN_6PUS.so]
 #
 # Each machine: ~1 mm manufacturing errors, 5 um tracker noise, points form, 108 identify rows
 # and the other 108 configurations of the same grid without noise as the held-out truth. Four
@@ -10,16 +10,19 @@
 # (id and file line) and come within 10 % of a calibration on the 104 clean rows (held-out
 # position error); on the clean file it may flag at most 2 rows and must stay within 5 % of the
 # plain result. --loss cauchy with gauss-newton, levenberg-marquardt and nlopt:LD_LBFGS names the
-# same four rows (weight below 0.1). Bad options are usage errors (exit 2) with one line.
+# same four rows (weight below 0.1). Bad options are usage errors (exit 2) with one line. With
+# the test plugin's 6-PUS (tests/plugins/test_plugin_6pus.cpp), --robust and --loss must find
+# the planted rows in a mechanism the framework knows only through the plugin interface.
 
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 # shellcheck source=lib.sh
 source "$HERE/lib.sh"
-if [ $# -ne 1 ]; then
-  echo "usage: bash $0 PATH_TO_PKMCAL" >&2
+if [ $# -lt 1 ] || [ $# -gt 2 ]; then
+  echo "usage: bash $0 PATH_TO_PKMCAL [PLUGIN_6PUS.so]" >&2
   exit 2
 fi
 PKMCAL=$(absolute "$1")
+PLUGIN=${2:+$(absolute "$2")}
 test_setup robust
 cd "$WORK"
 
@@ -188,6 +191,28 @@ for MECH in 3-PRS 3-RPS; do
     fi
   done
 done
+
+# A plugin mechanism: the screening and the losses are the framework's, not the mechanism's.
+if [ -n "$PLUGIN" ]; then
+  pl=(--plugin "$PLUGIN")
+  "$PKMCAL" init 6-PUS "${pl[@]}" --out pus-nominal.json >/dev/null
+  "$PKMCAL" simulate "${pl[@]}" --model pus-nominal.json --perturb 1e-3 --grid 3 --seed 4 \
+    --noise 5e-6 --form points --out pus-id.csv >/dev/null 2>&1
+  planted=$(plant pus-id.csv pus-blunders.csv)
+  for how in "--robust" "--loss huber --loss-scale 2e-5"; do
+    # shellcheck disable=SC2086
+    run "$PKMCAL" calibrate "${pl[@]}" --model pus-nominal.json --data pus-blunders.csv \
+      --out pus-cal.json --report pus-report.json $how
+    used=$([ "$how" = --robust ] && echo 725 || echo 729)
+    if [ "$STATUS" -ne 0 ]; then
+      fail "6-PUS plugin: $how" "exit $STATUS: $(stderr_text)"
+    elif why=$(outliers_are pus-report.json "$planted" "" "$used"); then
+      pass "6-PUS plugin: $how names the planted rows"
+    else
+      fail "6-PUS plugin: $how names the planted rows" "$why"
+    fi
+  done
+fi
 
 # Bad options: usage errors (exit 2), one line, nothing written.
 base=(calibrate --model 3-prs-nominal.json --data 3-prs-id.csv --out bad.json)
