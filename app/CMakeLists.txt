@@ -9,6 +9,7 @@ add_executable(pkmcal
   simulate_command.cpp
   calibrate_command.cpp
   held_out_errors.cpp
+  robust_options.cpp
   bench_command.cpp
   plugins_command.cpp
   import_command.cpp

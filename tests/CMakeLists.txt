@@ -34,6 +34,7 @@ add_executable(pkmcal_tests
   framework/normal_matrix_test.cpp
   framework/optimizer_conformance_test.cpp
   framework/optimizer_control_flow_test.cpp
+  framework/robust_loss_test.cpp
   constraints/constraint_conformance_test.cpp
   mechanisms/prs3_kinematics_test.cpp
   mechanisms/prs3_validation_test.cpp
@@ -44,6 +45,7 @@ add_executable(pkmcal_tests
   mechanisms/fk_assembly_mode_test.cpp
   mechanisms/rps3_test.cpp
   mechanisms/ups6_test.cpp
+  mechanisms/robust_calibration_test.cpp
   plugins/nlopt_optimizer_test.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -80,6 +82,9 @@ add_test(NAME cli.gains.stewart
           ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
 set_tests_properties(cli.gains.stewart PROPERTIES LABELS "cli;gains")
 # `pkmcal import` (docs/import-map.md) on the real example and on bad maps and values.
+add_test(NAME cli.robust
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/robust_test.sh $<TARGET_FILE:pkmcal>
+    $<TARGET_FILE:pkmcal_test_plugin_6pus>)
 add_test(NAME cli.import
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_test.sh $<TARGET_FILE:pkmcal>
           ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
