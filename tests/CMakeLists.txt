@@ -17,6 +17,7 @@ add_executable(pkmcal_tests
   framework/rotation_test.cpp
   framework/reflector_frame_test.cpp
   framework/measurement_csv_test.cpp
+  framework/measurement_csv_benchmark_test.cpp
   framework/measurement_import_test.cpp
   framework/model_file_test.cpp
   framework/mutation_gap_test.cpp
