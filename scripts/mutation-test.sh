@@ -134,8 +134,8 @@ mutant framework/src/reflector_frame.cpp \
   'relative pose inverted (base in tool instead of tool in base)'
 # framework: measurement CSV
 mutant framework/src/measurement_csv.cpp \
-  'fields.push_back({text, static_cast<std::int64_t>(start + leading) + 1});' \
-  'fields.push_back({text, static_cast<std::int64_t>(start + leading)});' \
+  'fields->push_back({line.substr(begin, end - begin), static_cast<std::int64_t>(begin) + 1});' \
+  'fields->push_back({line.substr(begin, end - begin), static_cast<std::int64_t>(begin)});' \
   'CSV error columns 0-based'
 mutant framework/src/measurement_csv.cpp \
   'if (second_sign || ec != std::errc() || end != digits.data() + digits.size()) {' \
@@ -146,8 +146,8 @@ mutant framework/src/measurement_csv.cpp \
   'if (!(std::abs(norm - 1.0) <= 1e-1)) {' \
   'CSV quaternion-norm tolerance 1e-1 instead of 1e-3'
 extra framework/src/measurement_csv.cpp \
-  'if (fields.size() != header_.size()) {' \
-  'if (fields.size() < header_.size()) {' \
+  'if (fields_.size() != header_.size()) {' \
+  'if (fields_.size() < header_.size()) {' \
   'CSV row with more fields than the header accepted'
 # framework: model files
 mutant framework/src/model_file.cpp \

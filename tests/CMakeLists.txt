@@ -18,6 +18,7 @@ add_executable(pkmcal_tests
   framework/reflector_frame_test.cpp
   framework/measurement_csv_test.cpp
   framework/measurement_csv_benchmark_test.cpp
+  framework/line_scanner_test.cpp
   framework/measurement_import_test.cpp
   framework/model_file_test.cpp
   framework/mutation_gap_test.cpp

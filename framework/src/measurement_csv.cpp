@@ -7,10 +7,12 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string_view>
 
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/line_scanner.h"
 #include "pkmcal/framework/rotation.h"
 
 namespace pkmcal {
@@ -36,22 +38,38 @@ std::string_view Trim(std::string_view s, size_t* leading = nullptr) {
   return s.substr(begin, end - begin);
 }
 
-std::vector<Field> SplitFields(std::string_view line) {
-  std::vector<Field> fields;
+// The comma-separated fields of `line`, trimmed, into `fields` (cleared first; its capacity
+// is kept, so a reader that passes the same vector for every row allocates once).
+void SplitFields(std::string_view line, std::vector<Field>* fields) {
+  fields->clear();
   size_t start = 0;
   while (true) {
     const size_t comma = line.find(',', start);
-    const std::string_view raw = line.substr(
-        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
-    size_t leading = 0;
-    const std::string_view text = Trim(raw, &leading);
-    fields.push_back({text, static_cast<std::int64_t>(start + leading) + 1});
+    size_t begin = start, end = comma == std::string_view::npos ? line.size() : comma;
+    while (begin < end && IsBlank(line[begin])) ++begin;
+    while (end > begin && IsBlank(line[end - 1])) --end;
+    fields->push_back({line.substr(begin, end - begin), static_cast<std::int64_t>(begin) + 1});
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
-  return fields;
 }
 
+bool IsContent(std::string_view line) {
+  const std::string_view trimmed = Trim(line);
+  return !trimmed.empty() && trimmed.front() != '#';
+}
+
+// The lines that are neither blank nor comments: the header and an upper bound of the rows.
+size_t CountContentLines(std::string_view text) {
+  LineScanner lines(text);
+  size_t count = 0;
+  for (TextLine line; lines.Next(&line);) count += IsContent(line.text);
+  return count;
+}
+
+// The header is resolved once: which field holds the id and each value the rows need (the
+// inputs q1..qN, then the pose's seven or the points' eighteen coordinates, in the order of
+// kPoseColumns / kPointColumns), so a row is read by index with no name looked up.
 class Parser {
  public:
   Parser(const std::string& source, int num_actuators)
@@ -61,39 +79,32 @@ class Parser {
     throw InputError(FormatLocation(source_, line, column) + what);
   }
 
-  MeasurementSet Parse(const std::string& text) {
+  MeasurementSet Parse(std::string_view text) {
     MeasurementSet set;
     set.source = source_;
-    std::string_view all(text);
-    if (all.substr(0, 3) == "\xEF\xBB\xBF") all.remove_prefix(3);  // UTF-8 byte-order mark
-    std::int64_t line_number = 0;
+    LineScanner lines(text);
+    TextLine line;
     bool have_header = false;
-    size_t start = 0;
-    while (start <= all.size()) {
-      const size_t newline = all.find('\n', start);
-      std::string_view line = all.substr(
-          start, newline == std::string_view::npos ? std::string_view::npos : newline - start);
-      start = newline == std::string_view::npos ? all.size() + 1 : newline + 1;
-      ++line_number;
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      const std::string_view trimmed = Trim(line);
-      if (trimmed.empty() || trimmed.front() == '#') continue;
-      if (!have_header) {
-        ReadHeader(line, line_number, &set.form);
-        have_header = true;
-      } else {
-        set.rows.push_back(
-            ReadRow(line, line_number, static_cast<int>(set.rows.size()) + 1, set.form));
-      }
+    while (!have_header && lines.Next(&line)) {
+      if (!IsContent(line.text)) continue;
+      ReadHeader(line.text, line.number, &set.form);
+      have_header = true;
     }
     if (!have_header) Fail(0, 0, "no header line (the file is empty or only comments)");
+    // The rows are counted first, so that they are stored once, without regrowing the vector.
+    set.rows.reserve(CountContentLines(text) - 1);
+    while (lines.Next(&line)) {
+      if (!IsContent(line.text)) continue;
+      Measurement& m = set.rows.emplace_back();
+      ReadRow(line.text, line.number, set.rows.size(), set.form, &m);
+    }
     if (set.rows.empty()) Fail(0, 0, "no data rows after the header");
     return set;
   }
 
  private:
   void ReadHeader(std::string_view line, std::int64_t line_number, MeasurementForm* form) {
-    header_ = SplitFields(line);
+    SplitFields(line, &header_);
     std::map<std::string, int> known;  // column name -> role index
     known["id"] = 0;
     for (int i = 1; i <= num_actuators_; ++i) known[fmt::format("q{}", i)] = 0;
@@ -129,6 +140,8 @@ class Parser {
     *form = any_pose ? MeasurementForm::kPose : MeasurementForm::kPoints;
     auto require = [&](const std::string& name) {
       if (!seen.count(name)) Fail(line_number, 1, fmt::format("missing column '{}'", name));
+      names_.push_back(name);
+      field_of_.push_back(static_cast<size_t>(seen[name]));
     };
     for (int i = 1; i <= num_actuators_; ++i) require(fmt::format("q{}", i));
     if (*form == MeasurementForm::kPose) {
@@ -136,7 +149,8 @@ class Parser {
     } else {
       for (const char* name : kPointColumns) require(name);
     }
-    index_ = seen;
+    if (seen.count("id")) id_field_ = static_cast<size_t>(seen["id"]);
+    values_.resize(field_of_.size());
   }
 
   // For an unknown column, names the required columns the header lacks, to help with typos.
@@ -156,9 +170,10 @@ class Parser {
     return missing.empty() ? "" : fmt::format("; missing column '{}'", missing);
   }
 
-  double Number(const std::vector<Field>& fields, const std::string& name,
-                std::int64_t line_number) const {
-    const Field& f = fields[index_.at(name)];
+  // The value `k` (an index into names_ and field_of_) of the row split into fields_.
+  double Number(size_t k, std::int64_t line_number) const {
+    const Field& f = fields_[field_of_[k]];
+    const std::string& name = names_[k];
     if (f.text.empty()) Fail(line_number, f.column, fmt::format("column '{}': empty value", name));
     std::string_view digits = f.text;
     // One sign at most: from_chars takes a '-' but no '+', so a '+' is dropped first, and
@@ -183,40 +198,38 @@ class Parser {
     return value;
   }
 
-  Eigen::Vector3d Point(const std::vector<Field>& fields, const std::string& prefix,
-                        std::int64_t line_number) const {
-    return {Number(fields, prefix + "x", line_number), Number(fields, prefix + "y", line_number),
-            Number(fields, prefix + "z", line_number)};
-  }
+  // The column of the value `k` in the row split into fields_.
+  std::int64_t ColumnOf(size_t k) const { return fields_[field_of_[k]].column; }
 
-  Pose Frame(const std::vector<Field>& fields, const ReflectorTriangle& triangle,
-             const std::string& first_column, const char* which, std::int64_t line_number) const {
+  Eigen::Vector3d Point(size_t k) const { return {values_[k], values_[k + 1], values_[k + 2]}; }
+
+  Pose Frame(const ReflectorTriangle& triangle, size_t first, const char* which,
+             std::int64_t line_number) const {
     std::string why;
     const std::optional<Pose> frame = FrameFromReflectors(triangle, &why);
     if (!frame) {
-      Fail(line_number, fields[index_.at(first_column)].column,
+      Fail(line_number, ColumnOf(first),
            fmt::format("degenerate {} reflector triangle: {}", which, why));
     }
     return *frame;
   }
 
-  Measurement ReadRow(std::string_view line, std::int64_t line_number, int data_row,
-                      MeasurementForm form) const {
-    const std::vector<Field> fields = SplitFields(line);
-    if (fields.size() != header_.size()) {
-      const std::int64_t column = fields.size() > header_.size()
-                                      ? fields[header_.size()].column
+  void ReadRow(std::string_view line, std::int64_t line_number, size_t data_row,
+               MeasurementForm form, Measurement* m) {
+    SplitFields(line, &fields_);
+    if (fields_.size() != header_.size()) {
+      const std::int64_t column = fields_.size() > header_.size()
+                                      ? fields_[header_.size()].column
                                       : static_cast<std::int64_t>(line.size()) + 1;
       Fail(line_number, column,
            fmt::format("expected {} fields as in the header, found {}", header_.size(),
-                       fields.size()));
+                       fields_.size()));
     }
-    Measurement m;
     // A file holds at most kMaxInputBytes < 2^31 bytes, so its line numbers fit an int.
     static_assert(kMaxInputBytes < static_cast<std::uint64_t>(INT32_MAX));
-    m.line = static_cast<int>(line_number);
-    if (index_.count("id")) {
-      const Field& f = fields[index_.at("id")];
+    m->line = static_cast<int>(line_number);
+    if (id_field_) {
+      const Field& f = fields_[*id_field_];
       if (f.text.empty()) Fail(line_number, f.column, "column 'id': empty value");
       size_t bad = 0;
       if (!IsValidUtf8(f.text, &bad)) {
@@ -224,48 +237,46 @@ class Parser {
              fmt::format("column 'id': '{}' is not valid UTF-8 (byte 0x{:02X})", Excerpt(f.text),
                          static_cast<unsigned char>(f.text[bad])));
       }
-      m.id = std::string(f.text);
+      m->id.assign(f.text);
     } else {
-      m.id = std::to_string(data_row);
+      m->id = std::to_string(data_row);
     }
-    m.inputs.resize(num_actuators_);
-    for (int i = 0; i < num_actuators_; ++i) {
-      m.inputs[i] = Number(fields, fmt::format("q{}", i + 1), line_number);
-    }
+    for (size_t k = 0; k < values_.size(); ++k) values_[k] = Number(k, line_number);
+    const size_t n = static_cast<size_t>(num_actuators_);
+    m->inputs = Eigen::Map<const Eigen::VectorXd>(values_.data(), num_actuators_);
     if (form == MeasurementForm::kPose) {
-      m.pose.position = {Number(fields, "x", line_number), Number(fields, "y", line_number),
-                         Number(fields, "z", line_number)};
-      const Eigen::Vector4d q(Number(fields, "qw", line_number), Number(fields, "qx", line_number),
-                              Number(fields, "qy", line_number), Number(fields, "qz", line_number));
+      m->pose.position = Point(n);
+      const Eigen::Vector4d q(values_[n + 3], values_[n + 4], values_[n + 5], values_[n + 6]);
       const double norm = q.norm();
       if (!(std::abs(norm - 1.0) <= 1e-3)) {
-        Fail(line_number, fields[index_.at("qw")].column,
+        Fail(line_number, ColumnOf(n + 3),
              fmt::format("bad quaternion: norm {:.6g} is off 1 by more than 1e-3", norm));
       }
-      m.pose.rotation = RotationFromQuaternion(q);
+      m->pose.rotation = RotationFromQuaternion(q);
     } else {
       ReflectorPoints points;
-      points.platform = {Point(fields, "m1", line_number), Point(fields, "m2", line_number),
-                         Point(fields, "m3", line_number)};
-      points.base = {Point(fields, "n1", line_number), Point(fields, "n2", line_number),
-                     Point(fields, "n3", line_number)};
-      const Pose tool = Frame(fields, points.platform, "m1x", "platform (M1..M3)", line_number);
-      const Pose base = Frame(fields, points.base, "n1x", "base (N1..N3)", line_number);
-      m.pose = RelativePose(base, tool);
+      points.platform = {Point(n), Point(n + 3), Point(n + 6)};
+      points.base = {Point(n + 9), Point(n + 12), Point(n + 15)};
+      const Pose tool = Frame(points.platform, n, "platform (M1..M3)", line_number);
+      const Pose base = Frame(points.base, n + 9, "base (N1..N3)", line_number);
+      m->pose = RelativePose(base, tool);
       // Finite coordinates near the largest double can still overflow in Eqs. (22)-(23).
-      if (!m.pose.position.allFinite() || !m.pose.rotation.allFinite()) {
-        Fail(line_number, fields[index_.at("m1x")].column,
+      if (!m->pose.position.allFinite() || !m->pose.rotation.allFinite()) {
+        Fail(line_number, ColumnOf(n),
              "reflector coordinates too large: the pose they give is not finite");
       }
-      m.points = points;
+      m->points = points;
     }
-    return m;
   }
 
   std::string source_;
   int num_actuators_;
   std::vector<Field> header_;
-  std::map<std::string, int> index_;
+  std::optional<size_t> id_field_;  // the id's field, if the header has one
+  std::vector<std::string> names_;  // each value's column: q1..qN, then the pose's or points'
+  std::vector<size_t> field_of_;    // each value's field
+  std::vector<Field> fields_;       // the row being read, split
+  std::vector<double> values_;      // its values, in the order of names_
 };
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -12,6 +13,7 @@
 
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/line_scanner.h"
 #include "pkmcal/framework/reflector_frame.h"
 #include "pkmcal/framework/rotation.h"
 
@@ -577,8 +579,8 @@ namespace {
 // --- The foreign measurement file --------------------------------------------------------
 
 struct ForeignField {
-  std::string_view text;  // trimmed, quotes removed
-  int column = 0;         // 1-based character column of its first character
+  std::string_view text;    // trimmed, quotes removed
+  std::int64_t column = 0;  // 1-based character column of its first character
 };
 
 bool IsBlank(char c) { return c == ' ' || c == '\t'; }
@@ -586,7 +588,7 @@ bool IsBlank(char c) { return c == ' ' || c == '\t'; }
 ForeignField MakeField(std::string_view line, size_t begin, size_t end) {
   while (begin < end && IsBlank(line[begin])) ++begin;
   while (end > begin && IsBlank(line[end - 1])) --end;
-  ForeignField field{line.substr(begin, end - begin), static_cast<int>(begin) + 1};
+  ForeignField field{line.substr(begin, end - begin), static_cast<std::int64_t>(begin) + 1};
   if (field.text.size() >= 2 && field.text.front() == '"' && field.text.back() == '"') {
     field.text = field.text.substr(1, field.text.size() - 2);
     ++field.column;
@@ -621,7 +623,7 @@ class Importer {
  public:
   Importer(const ImportMap& map, const std::string& source) : map_(map), source_(source) {}
 
-  [[noreturn]] void Fail(int line, int column, const std::string& what) const {
+  [[noreturn]] void Fail(std::int64_t line, std::int64_t column, const std::string& what) const {
     throw InputError(FormatLocation(source_, line, column) + what);
   }
 
@@ -629,20 +631,14 @@ class Importer {
     MeasurementSet set;
     set.source = source_;
     set.form = map_.form;
-    std::string_view all(text);
-    if (all.substr(0, 3) == "\xEF\xBB\xBF") all.remove_prefix(3);
-    int line_number = 0, skip_after_header = map_.skip_after_header;
+    int skip_after_header = map_.skip_after_header;
     bool have_header = !map_.header;
     if (!map_.header) Resolve({}, 0);
-    size_t start = 0;
-    while (start <= all.size()) {
-      const size_t newline = all.find('\n', start);
-      std::string_view line = all.substr(
-          start, newline == std::string_view::npos ? std::string_view::npos : newline - start);
-      start = newline == std::string_view::npos ? all.size() + 1 : newline + 1;
-      ++line_number;
-      if (line_number <= map_.skip_lines) continue;
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    LineScanner lines(text);
+    for (TextLine next; lines.Next(&next);) {
+      if (next.number <= map_.skip_lines) continue;
+      const std::string_view line = next.text;
+      const std::int64_t line_number = next.number;
       size_t first = 0;
       while (first < line.size() && IsBlank(line[first])) ++first;
       if (first == line.size()) continue;
@@ -674,7 +670,7 @@ class Importer {
   }
 
   // Each column the map names -> its 0-based field index.
-  void Resolve(const std::vector<ForeignField>& header, int line_number) {
+  void Resolve(const std::vector<ForeignField>& header, std::int64_t line_number) {
     std::vector<const ImportColumn*> all;
     if (map_.id) all.push_back(&*map_.id);
     for (const ImportColumn& c : map_.inputs) all.push_back(&c);
@@ -721,7 +717,7 @@ class Importer {
   }
 
   double Value(const std::vector<ForeignField>& fields, const ImportColumn& c,
-               int line_number) const {
+               std::int64_t line_number) const {
     const ForeignField& f = fields[field_of_.at(&c)];
     const std::string what = ColumnName(c);
     if (f.text.empty()) Fail(line_number, f.column, what + ": empty value");
@@ -746,22 +742,25 @@ class Importer {
     return value;
   }
 
-  Measurement Row(std::string_view line, int line_number) const {
+  Measurement Row(std::string_view line, std::int64_t line_number) const {
     const std::vector<ForeignField> fields = SplitForeign(line, map_);
     if (map_.header && fields.size() != header_fields_) {
-      const int column = fields.size() > header_fields_ ? fields[header_fields_].column
-                                                        : static_cast<int>(line.size()) + 1;
+      const std::int64_t column = fields.size() > header_fields_
+                                      ? fields[header_fields_].column
+                                      : static_cast<std::int64_t>(line.size()) + 1;
       Fail(line_number, column,
            fmt::format("expected {} fields as in the header, found {}", header_fields_,
                        fields.size()));
     }
     if (static_cast<int>(fields.size()) < max_field_) {
-      Fail(line_number, static_cast<int>(line.size()) + 1,
+      Fail(line_number, static_cast<std::int64_t>(line.size()) + 1,
            fmt::format("the map takes field {}, but the row has {} fields", max_field_,
                        fields.size()));
     }
     Measurement m;
-    m.line = line_number;
+    // A file holds at most kMaxInputBytes < 2^31 bytes, so its line numbers fit an int.
+    static_assert(kMaxInputBytes < static_cast<std::uint64_t>(INT32_MAX));
+    m.line = static_cast<int>(line_number);
     if (map_.id) {
       const ForeignField& f = fields[field_of_.at(&*map_.id)];
       if (f.text.empty()) Fail(line_number, f.column, ColumnName(*map_.id) + ": empty value");
