@@ -8,6 +8,7 @@ add_executable(pkmcal
   simulate_command.cpp
   calibrate_command.cpp
   bench_command.cpp
+  run_meter.cpp
   plugins_command.cpp
   import_command.cpp
 )

@@ -1,9 +1,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <nlohmann/json.hpp>
+#include <numeric>
+#include <random>
 
 #include "command_support.h"
 #include "commands.h"
@@ -12,6 +14,7 @@
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/framework/pose_error.h"
+#include "run_meter.h"
 
 namespace pkmcal::app {
 namespace {
@@ -52,6 +55,33 @@ std::vector<Case> Cases(const OptimizerRegistry& optimizers, const BenchOptions&
   return cases;
 }
 
+template <typename T>
+double Median(std::vector<T> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2
+             ? static_cast<double>(values[n / 2])
+             : 0.5 * (static_cast<double>(values[n / 2 - 1]) + static_cast<double>(values[n / 2]));
+}
+
+// The order of the cases in each round: shuffled anew per round from a fixed seed (Fisher-Yates
+// on std::mt19937, whose output the standard fixes), so that no case always runs after the
+// same neighbour or first in a round, and two runs of the benchmark time the same schedule.
+class RoundOrder {
+ public:
+  explicit RoundOrder(size_t cases) : order_(cases) {
+    std::iota(order_.begin(), order_.end(), size_t{0});
+  }
+  const std::vector<size_t>& Next() {
+    for (size_t i = order_.size(); i > 1; --i) std::swap(order_[i - 1], order_[rng_() % i]);
+    return order_;
+  }
+
+ private:
+  std::vector<size_t> order_;
+  std::mt19937 rng_{20261218};
+};
+
 }  // namespace
 
 int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optimizers,
@@ -64,55 +94,77 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
       std::make_shared<MeasurementSet>(ReadMeasurementCsv(options.data, actuators));
   const MeasurementSet validate = ReadMeasurementCsv(options.validate, actuators);
 
+  RunMeter meter;  // on this thread, which runs every calibration
   if (!options.json) {
     fmt::print("{} identify rows of {}, {} validate rows of {}, median of {} runs\n",
                identify->rows.size(), options.data, validate.rows.size(), options.validate,
                options.repeat);
-    fmt::print("{:<16}{:<22}{:>12}{:>6}{:>7}{:>12}{:>12}{:>12}  {}\n", "method", "optimizer",
-               "median [us]", "iter", "evals", "rms [m]", "pos [m]", "rot [rad]", "status");
+    if (!meter.counts_instructions()) {
+      fmt::print("instructions: not counted on this machine ({})\n", meter.why_no_instructions());
+    }
+    fmt::print("{:<16}{:<22}{:>12}{:>12}{:>14}{:>6}{:>7}{:>12}{:>12}{:>12}  {}\n", "method",
+               "optimizer", "median [us]", "cpu [us]", "instructions", "iter", "evals", "rms [m]",
+               "pos [m]", "rot [rad]", "status");
   }
-  // The runs are interleaved, round by round over the cases, so that a slow phase of a shared
-  // machine falls on every case alike and the ratios of the medians stay meaningful.
+  // Each case runs once untimed first (caches, page faults, lazy initialisation). The timed
+  // runs are interleaved, round by round over the cases in an order shuffled per round, so
+  // that a slow phase of a shared machine falls on every case alike and the ratios of the
+  // medians stay meaningful.
   struct CaseRuns {
     std::unique_ptr<Optimizer> optimizer;
-    std::vector<double> times;
+    std::vector<RunCost> costs;
     MethodResult result;
     std::string failure;
   };
   std::vector<CaseRuns> runs(cases.size());
   for (size_t k = 0; k < cases.size(); ++k)
     runs[k].optimizer = optimizers.Create(cases[k].optimizer);
+  auto run_case = [&](size_t k) {
+    CaseRuns& run = runs[k];
+    try {
+      run.result =
+          RunCalibrationMethod(cases[k].method, *model.mechanism, identify, *run.optimizer);
+    } catch (const UsageError&) {
+      throw;
+    } catch (const std::exception& e) {
+      run.failure = e.what();  // reported in the row; the benchmark goes on
+    }
+  };
+  for (size_t k = 0; k < cases.size(); ++k) {
+    run_case(k);
+    runs[k].failure.clear();  // a failure is timed (and reported) in the first round
+  }
+  RoundOrder order(cases.size());
   for (int round = 0; round < options.repeat; ++round) {
-    for (size_t k = 0; k < cases.size(); ++k) {
+    for (const size_t k : order.Next()) {
       CaseRuns& run = runs[k];
       if (!run.failure.empty()) continue;
-      const auto start = std::chrono::steady_clock::now();
-      try {
-        run.result =
-            RunCalibrationMethod(cases[k].method, *model.mechanism, identify, *run.optimizer);
-      } catch (const UsageError&) {
-        throw;
-      } catch (const std::exception& e) {
-        run.failure = e.what();  // reported in the row; the benchmark goes on
-      }
-      run.times.push_back(
-          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
-              .count());
+      meter.Start();
+      run_case(k);
+      run.costs.push_back(meter.Stop());
     }
   }
   for (size_t k = 0; k < cases.size(); ++k) {
     const Case& c = cases[k];
     const std::unique_ptr<Optimizer>& optimizer = runs[k].optimizer;
-    std::vector<double>& times = runs[k].times;
+    const std::vector<RunCost>& costs = runs[k].costs;
     const MethodResult& result = runs[k].result;
     const std::string& failure = runs[k].failure;
     nlohmann::json row = {{"method", c.method}, {"optimizer", optimizer->Name()}};
-    std::sort(times.begin(), times.end());
-    const double median = times.size() % 2
-                              ? times[times.size() / 2]
-                              : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
+    std::vector<double> wall, cpu;
+    std::vector<std::uint64_t> instructions;
+    for (const RunCost& cost : costs) {
+      wall.push_back(cost.wall_us);
+      cpu.push_back(cost.cpu_us);
+      if (cost.instructions) instructions.push_back(*cost.instructions);
+    }
+    const double median = Median(wall);
     row["median_us"] = median;
-    row["repeat"] = static_cast<int>(times.size());
+    row["median_cpu_us"] = Median(cpu);
+    // Only where every run was counted (the key is left out on a machine without a counter).
+    const bool counted = !costs.empty() && instructions.size() == costs.size();
+    if (counted) row["median_instructions"] = Median(instructions);
+    row["repeat"] = static_cast<int>(costs.size());
     row["iterations"] = result.iterations;
     row["evaluations"] = result.evaluations;
     row["status"] = failure.empty() ? result.status : "failed: " + failure;
@@ -134,10 +186,12 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
       auto e = [](const nlohmann::json& v) {
         return v.is_number() ? fmt::format("{:.3e}", v.get<double>()) : std::string("-");
       };
-      fmt::print("{:<16}{:<22}{:>12.1f}{:>6}{:>7}{:>12}{:>12}{:>12}  {}\n", c.method,
-                 optimizer->Name(), median, result.iterations, result.evaluations,
-                 e(row["final_rms_m"]), e(row["position_error_mean_m"]),
-                 e(row["orientation_error_mean_rad"]), row["status"].get<std::string>());
+      fmt::print("{:<16}{:<22}{:>12.1f}{:>12.1f}{:>14}{:>6}{:>7}{:>12}{:>12}{:>12}  {}\n", c.method,
+                 optimizer->Name(), median, Median(cpu),
+                 counted ? fmt::format("{:.0f}", Median(instructions)) : std::string("-"),
+                 result.iterations, result.evaluations, e(row["final_rms_m"]),
+                 e(row["position_error_mean_m"]), e(row["orientation_error_mean_rad"]),
+                 row["status"].get<std::string>());
     }
     std::fflush(stdout);
   }

@@ -45,6 +45,8 @@ add_executable(pkmcal_tests
   mechanisms/rps3_test.cpp
   mechanisms/ups6_test.cpp
   plugins/nlopt_optimizer_test.cpp
+  app/run_meter_test.cpp
+  ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})

@@ -764,6 +764,10 @@ for r in rows:
         assert k in r, f'row {r.get(\"method\")}/{r.get(\"optimizer\")}: no {k}'
     assert isinstance(r['status'], str) and r['status'], r
     assert r['median_us'] > 0 and r['evaluations'] >= 1, r
+    # The calling thread's CPU time, within the wall time around it (medians of the same runs).
+    assert 0 < r['median_cpu_us'] <= 1.001 * r['median_us'] + 1, r  # (+1 us: two clocks)
+    # Instructions only where the machine counts them (not in most virtual machines).
+    assert 'median_instructions' not in r or r['median_instructions'] > 0, r
     if r['status'] == 'converged':
         assert r['position_error_mean_m'] < 1e-4, r
 "
@@ -786,6 +790,16 @@ mma = [r for r in rows if r['optimizer'] == 'nlopt:LD_MMA'][0]
 assert mma['status'] == 'converged' or 'NLOPT_' in mma['status'], mma" -- \
   "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$DATA/validate.csv" --json \
   --repeat 1 --method two-step --optimizer nlopt:LD_AUGLAG --optimizer nlopt:LN_AUGLAG_EQ --optimizer nlopt:LD_MMA
+# The text output says whether instructions are counted: a count in every row, or why not.
+run "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$DATA/validate.csv" \
+  --repeat 2 --method two-step --optimizer gauss-newton
+if [ "$STATUS" -eq 0 ] && grep -q "cpu \[us\]" "$OUT" &&
+   { grep -q "^instructions: not counted on this machine (perf_event_open: " "$OUT" ||
+     grep -Eq "^two-step +gauss-newton +[0-9.]+ +[0-9.]+ +[0-9]+ " "$OUT"; }; then
+  pass "bench: text output with CPU time, and instruction counts or why there are none"
+else
+  fail "bench: text output with CPU time and instructions" "exit $STATUS; $(head -c 600 "$OUT")"
+fi
 expect_fail 2 "bench: unknown method is a usage error" "full-pose" -- \
   "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$DATA/validate.csv" --method magic
 expect_fail 2 "bench: unknown optimizer is a usage error" "gauss-newton" -- \
