@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <new>
 #include <optional>
 #include <string_view>
 
@@ -59,12 +60,14 @@ bool IsContent(std::string_view line) {
   return !trimmed.empty() && trimmed.front() != '#';
 }
 
-// The lines that are neither blank nor comments: the header and an upper bound of the rows.
-size_t CountContentLines(std::string_view text) {
-  LineScanner lines(text);
-  size_t count = 0;
-  for (TextLine line; lines.Next(&line);) count += IsContent(line.text);
-  return count;
+// An upper bound of the data rows of `text` whose header has `fields` fields: the lines it
+// has, and what it can hold (each of a row's fields holds a value and ends in a comma or the
+// line end). One pass over the bytes that the compiler vectorises, cheap next to the parse
+// even for a file of empty lines.
+size_t MostRows(std::string_view text, size_t fields) {
+  size_t newlines = 0;
+  for (const char c : text) newlines += c == '\n';
+  return std::min(newlines + 1, text.size() / (2 * fields));
 }
 
 // The header is resolved once: which field holds the id and each value the rows need (the
@@ -92,7 +95,12 @@ class Parser {
     }
     if (!have_header) Fail(0, 0, "no header line (the file is empty or only comments)");
     // The rows are counted first, so that they are stored once, without regrowing the vector.
-    set.rows.reserve(CountContentLines(text) - 1);
+    // A reservation the machine refuses (a large file of junk lines) is no error: the rows
+    // then grow as they are read, and the first bad line is refused as usual.
+    try {
+      set.rows.reserve(MostRows(text, header_.size()));
+    } catch (const std::bad_alloc&) {
+    }
     while (lines.Next(&line)) {
       if (!IsContent(line.text)) continue;
       Measurement& m = set.rows.emplace_back();
