@@ -62,11 +62,16 @@ bool IsContent(std::string_view line) {
 
 // An upper bound of the data rows of `text` whose header has `fields` fields: the lines it
 // has, and what it can hold (each of a row's fields holds a value and ends in a comma or the
-// line end). One pass over the bytes that the compiler vectorises, cheap next to the parse
-// even for a file of empty lines.
+// line end). The line ends are counted in blocks of 240 bytes into a byte-wide count, a loop
+// the compiler turns into 16-byte compares: ~0.2 instructions a byte, for any line length.
 size_t MostRows(std::string_view text, size_t fields) {
   size_t newlines = 0;
-  for (const char c : text) newlines += c == '\n';
+  for (size_t start = 0; start < text.size(); start += 240) {
+    const std::string_view block = text.substr(start, 240);
+    unsigned char in_block = 0;  // at most 240
+    for (const char c : block) in_block += c == '\n';
+    newlines += in_block;
+  }
   return std::min(newlines + 1, text.size() / (2 * fields));
 }
 
