@@ -11,6 +11,7 @@ add_executable(pkmcal
   held_out_errors.cpp
   robust_options.cpp
   bench_command.cpp
+  run_meter.cpp
   plugins_command.cpp
   import_command.cpp
 )

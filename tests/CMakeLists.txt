@@ -17,6 +17,8 @@ add_executable(pkmcal_tests
   framework/rotation_test.cpp
   framework/reflector_frame_test.cpp
   framework/measurement_csv_test.cpp
+  framework/measurement_csv_benchmark_test.cpp
+  framework/line_scanner_test.cpp
   framework/measurement_import_test.cpp
   framework/model_file_test.cpp
   framework/mutation_gap_test.cpp
@@ -47,6 +49,8 @@ add_executable(pkmcal_tests
   mechanisms/ups6_test.cpp
   mechanisms/robust_calibration_test.cpp
   plugins/nlopt_optimizer_test.cpp
+  app/run_meter_test.cpp
+  ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
