@@ -7,6 +7,7 @@ add_executable(pkmcal
   kinematics_commands.cpp
   simulate_command.cpp
   calibrate_command.cpp
+  fit_report.cpp
   bench_command.cpp
   plugins_command.cpp
   import_command.cpp

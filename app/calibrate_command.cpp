@@ -6,6 +6,7 @@
 
 #include "command_support.h"
 #include "commands.h"
+#include "fit_report.h"
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/error.h"
@@ -64,6 +65,12 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                  const CalibrateOptions& options) {
   // A bad optimizer name is a usage error before any file is read or written.
   const std::unique_ptr<Optimizer> optimizer = optimizers.Create(options.optimizer);
+  const BlockChoices choices = ParseBlockChoices(options);
+  const std::optional<TrackerNoise> noise = ParseTrackerNoise(options);
+  VerdictOptions verdict_options;
+  if (!options.sd_tolerance.empty()) {
+    verdict_options.sd_tolerance = PositiveOption("--sd-tolerance", options.sd_tolerance);
+  }
   // Outputs that cannot be written, or clash with each other or an input, fail before the fit.
   const std::vector<std::string> inputs = CommandInputs(mechanisms, {options.model, options.data});
   CheckOutputs({options.out, options.report}, inputs);
@@ -79,12 +86,13 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   // A sub-problem that did not converge ends the calibration at its stage (the later stages
   // would start from whatever it left), unless the user keeps such a model.
   run_options.stop_unconverged = !options.keep_unconverged;
+  run_options.choices = choices;
   std::unique_ptr<ThreadPool> pool;
   if (options.threads > 1) {
     pool = std::make_unique<ThreadPool>(options.threads - 1);  // the caller works too
     run_options.pool = pool.get();
   }
-  const Calibration calibration = [&] {
+  Calibration calibration = [&] {
     try {
       return Calibrate(*model.mechanism, data, *optimizer, calibration_options, run_options);
     } catch (const ConvergenceError& e) {
@@ -116,6 +124,25 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
     std::fprintf(stderr, "pkmcal: warning: %s; kept\n", fault.c_str());
   }
 
+  // The fit verdict (docs/calibration.md); pose-form data need --sigma-rad for it.
+  if (noise && (data->form == MeasurementForm::kPoints || noise->sigma_rad > 0.0)) {
+    ExpectResidualVariances(*model.mechanism, *data, calibration_options, *noise,
+                            calibration.result);
+    verdict_options.noise_declared = true;
+  } else if (noise) {
+    verdict_options.noise_note =
+        "pose-form data: declare the orientation noise too (--sigma-rad); the residuals' "
+        "scale is not tested";
+  }
+  const FitVerdict verdict = AssessFit(calibration.result, *data, verdict_options);
+  for (const PriorTension& tension : verdict.tensions) {
+    std::fprintf(stderr,
+                 "pkmcal: warning: stage '%s', limb %d: %s lies %.3g sigma from its prior's "
+                 "centre: the data pull hard against the prior\n",
+                 tension.where.stage.c_str(), tension.where.limb, tension.prior.block.c_str(),
+                 tension.prior.pull);
+  }
+
   ModelWriter identified;
   calibration.identified->WriteIdentified(identified);
   ModelWriter provenance;
@@ -127,9 +154,10 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                             .WithExtra("calibration", std::move(provenance));
   std::string report;
   if (!options.report.empty()) {
-    report =
-        OutputJson(ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result), 2) +
-        "\n";
+    nlohmann::json json =
+        ReportJson(model.mechanism->name(), optimizer->Name(), calibration.result);
+    json["fit"] = FitJson(verdict, calibration.result, noise);
+    report = OutputJson(json, 2) + "\n";
   }
   WriteOutputs({{options.out, out.Format()}, {options.report, report}}, inputs);
 
@@ -145,6 +173,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                  part.summary.converged() ? "" : "  (" + part.summary.TerminationText() + ")");
     }
   }
+  for (const std::string& line : VerdictLines(verdict)) fmt::print("{}\n", line);
   // The seed's two steps fix each joint's position in step 1; below ~1000 rows the joint
   // refinement still improves orientation markedly (docs/benchmarks.md: on 108 rows 6.7e-5
   // -> 4.1e-5 rad against a 3.9e-5 floor; on 32 rows up to 5x). Say so where it applies.

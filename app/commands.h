@@ -4,6 +4,7 @@
 // pkmcal::Error (exit 1) or pkmcal::UsageError (exit 2) with a one-line message.
 
 #include <string>
+#include <vector>
 
 #include "pkmcal/framework/mechanism_registry.h"
 
@@ -58,6 +59,10 @@ struct CalibrateOptions {
   bool refine = false;
   bool keep_unconverged = false;  // write the model of a calibration that is not sound
   int threads = 1;
+  // --fix NAME, --prior NAME=SIGMA (repeatable); --sigma, --sigma-rad, --sd-tolerance as typed
+  // (empty: not given), checked by RunCalibrate (docs/calibration.md).
+  std::vector<std::string> fix, prior;
+  std::string sigma, sigma_rad, sd_tolerance;
 };
 /// The bound of `calibrate --threads` (a usage error above it): more threads than sub-problems
 /// gain nothing, and each costs a stack.

@@ -161,6 +161,19 @@ int main(int argc, char** argv) {
   cal_cmd->add_flag("--keep-unconverged", calibrate.keep_unconverged,
                     "Write the model even when a sub-problem did not converge or the model "
                     "fails forward kinematics on identify rows (exit 0, a warning on stderr)");
+  cal_cmd->add_option("--fix", calibrate.fix,
+                      "Keep these parameter blocks at their start (repeatable; * is a wildcard)");
+  cal_cmd->add_option("--prior", calibrate.prior,
+                      "NAME=SIGMA: a prior of SIGMA (m or rad) around the block's start "
+                      "(repeatable)");
+  cal_cmd->add_option("--sigma", calibrate.sigma,
+                      "Tracker noise (m) per reflector coordinate (points form) or position "
+                      "coordinate (pose form), for the fit verdict");
+  cal_cmd->add_option("--sigma-rad", calibrate.sigma_rad,
+                      "Orientation noise (rad) per axis of pose-form data, for the fit verdict");
+  cal_cmd->add_option("--sd-tolerance", calibrate.sd_tolerance,
+                      "Flag parameters whose standard deviation exceeds this (m or rad; "
+                      "default 1e-3)");
   cal_cmd->callback(
       [&] { run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); }; });
 

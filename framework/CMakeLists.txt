@@ -23,6 +23,10 @@ add_library(pkmcal_framework
   src/optimizer_registry.cpp
   src/identification_analysis.cpp
   src/calibration_plan.cpp
+  src/block_choices.cpp
+  src/fit_record.cpp
+  src/fit_verdict.cpp
+  src/residual_noise.cpp
   src/calibration.cpp
   src/calibration_methods.cpp
   src/plan_building.cpp

@@ -28,6 +28,8 @@ add_executable(pkmcal_tests
   framework/calibration_methods_test.cpp
   framework/manifold_test.cpp
   framework/calibration_plan_test.cpp
+  framework/block_choices_test.cpp
+  framework/fit_verdict_test.cpp
   framework/plan_building_test.cpp
   framework/normal_matrix_test.cpp
   framework/optimizer_conformance_test.cpp

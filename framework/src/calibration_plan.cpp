@@ -184,16 +184,23 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
                           const PlanRunOptions& options) {
   CalibrationResult result;
   result.parameters = CopyStore(plan.initial());
-  for (const int stage_index : plan.Order()) {
+  std::set<std::string> matched;    // the fix and prior patterns that named a block
+  std::set<std::string> estimated;  // blocks the stages run so far produced
+  const std::vector<int> order = plan.Order();
+  for (const int stage_index : order) {
     const Stage& stage = plan.stages()[stage_index];
     std::vector<SubProblem> parts = stage.build(*result.parameters);
     StageReport report;
     report.name = stage.name;
+    std::vector<AppliedChoices> applied(parts.size());
     // The data must determine every sub-problem before anything is solved.
-    for (const SubProblem& part : parts) {
+    for (size_t k = 0; k < parts.size(); ++k) {
+      SubProblem& part = parts[k];
       if (!part.problem) {
         throw PlanError(fmt::format("stage '{}', {}: no problem built", stage.name, part.label));
       }
+      applied[k] = ApplyBlockChoices(options.choices, plan.initial(), *part.problem, &matched);
+      if (part.problem->TangentSize() == 0) continue;  // all fixed: nothing to determine
       // A value far outside the machine (1e300, x = 1000 m) is a fault of the data, not
       // something a fit can absorb: name its row before any analysis is made of it.
       std::string why;
@@ -229,9 +236,25 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
       SubProblemReport& part_report = report.parts[k];
       part_report.label = part.label;
       part_report.limb = part.limb;
-      part_report.summary = optimizer.Solve(*part.problem, options.solver);
-      part_report.analysis = AnalyzeIdentification(*part.problem);
-      part_report.std_dev_by_block = GroupByBlock(*part.problem, part_report.analysis.std_dev);
+      part_report.fixed = applied[k].fixed;
+      if (part.problem->TangentSize() == 0) {  // everything fixed: nothing to solve
+        part_report.summary.optimizer = optimizer.Name();
+        part_report.summary.termination = Termination::kConverged;
+        part_report.summary.message = "converged";
+        part_report.summary.rms_history = {part.problem->Rms()};
+      } else {
+        part_report.summary = applied[k].priors.empty()
+                                  ? optimizer.Solve(*part.problem, options.solver)
+                                  : SolveWithPriors(optimizer, *part.problem, options.solver,
+                                                    options.choices, applied[k]);
+        part_report.analysis = AnalyzeIdentification(*part.problem);
+        part_report.std_dev_by_block = GroupByBlock(*part.problem, part_report.analysis.std_dev);
+      }
+      part_report.priors = PriorOutcomes(*part.problem, applied[k], part_report.std_dev_by_block);
+      part_report.fit = RecordFit(*part.problem, applied[k].data_residuals,
+                                  options.data ? static_cast<int>(options.data->rows.size()) : 0);
+      part_report.fit.inherited =
+          InheritedBlocks(stage.consumes, estimated, *part.problem, options.choices, part.limb);
     };
     int residuals = 0;
     for (const SubProblem& part : parts) residuals += part.problem->NumResiduals();
@@ -259,8 +282,11 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
       }
     }
     for (SubProblem& part : parts) part.write_back(*part.blocks, *result.parameters);
+    RestoreFixed(options.choices, plan.initial(), *result.parameters);
+    estimated.insert(stage.produces.begin(), stage.produces.end());
     result.stages.push_back(std::move(report));
   }
+  CheckChoicesMatched(options.choices, plan.initial().Names(), matched);
   return result;
 }
 

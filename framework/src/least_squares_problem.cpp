@@ -57,6 +57,14 @@ void LeastSquaresProblem::SetFree(const std::string& block_name) {
   Reindex();
 }
 
+void LeastSquaresProblem::SetFixed(const std::string& block_name) {
+  const auto it = std::find(free_names_.begin(), free_names_.end(), block_name);
+  if (it == free_names_.end()) return;
+  free_blocks_.erase(free_blocks_.begin() + (it - free_names_.begin()));
+  free_names_.erase(it);
+  Reindex();
+}
+
 void LeastSquaresProblem::Reindex() {
   free_offsets_.clear();
   tangent_size_ = 0;

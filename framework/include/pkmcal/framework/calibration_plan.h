@@ -10,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "pkmcal/framework/block_choices.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/fit_record.h"
 #include "pkmcal/framework/identification_analysis.h"
 #include "pkmcal/framework/least_squares_problem.h"
 #include "pkmcal/framework/measurement.h"
@@ -88,6 +90,9 @@ struct SubProblemReport {
   IdentificationAnalysis analysis;
   /// Tangent-coordinate standard deviations grouped by block (the report's `std_dev`).
   std::vector<std::pair<std::string, std::vector<double>>> std_dev_by_block;
+  FitRecord fit;                     ///< residuals and correlations for the fit verdict
+  std::vector<std::string> fixed;    ///< blocks PlanRunOptions::choices kept at their start
+  std::vector<PriorOutcome> priors;  ///< the priors PlanRunOptions::choices put on it
 };
 
 struct StageReport {
@@ -123,6 +128,10 @@ struct PlanRunOptions {
   /// error but a bad value in the data: InputError naming the row. Non-finite residuals
   /// are always refused. Calibrate sets it from the machine's size.
   double absurd_residual = std::numeric_limits<double>::infinity();
+  /// Blocks to keep at their start and priors (block_choices.h), applied to each sub-problem
+  /// after its stage builds it. A sub-problem left with nothing free is not solved. A pattern
+  /// that matches no block of the plan is an Error naming it.
+  BlockChoices choices;
 };
 
 /// Runs the plan's stages in order with `optimizer`. Throws DegenerateDataError before

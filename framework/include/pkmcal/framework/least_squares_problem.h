@@ -30,6 +30,8 @@ class LeastSquaresProblem {
                        const std::vector<ParameterBlock*>& blocks);
   /// Frees a block (all are fixed until freed); throws Error if it is not in the store.
   void SetFree(const std::string& block_name);
+  /// Fixes a free block again (no effect on a fixed one).
+  void SetFixed(const std::string& block_name);
 
   int NumResiduals() const { return num_residuals_; }
   int NumTerms() const { return static_cast<int>(terms_.size()); }

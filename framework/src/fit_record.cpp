@@ -1,0 +1,42 @@
+#include "pkmcal/framework/fit_record.h"
+
+#include <Eigen/Dense>
+#include <map>
+
+namespace pkmcal {
+
+FitRecord RecordFit(const LeastSquaresProblem& problem, int data_residuals, int data_rows) {
+  FitRecord record;
+  Eigen::VectorXd r;
+  problem.Evaluate(&r, nullptr);
+  record.residuals = r.head(data_residuals);
+  record.row.assign(static_cast<size_t>(data_residuals), -1);
+  record.series.assign(static_cast<size_t>(data_residuals), -1);
+  std::map<std::pair<int, int>, int> series;
+  for (int i = 0; i < data_residuals; ++i) {
+    const LeastSquaresProblem::ResidualOrigin origin = problem.OriginOf(i);
+    if (data_rows <= 0 || origin.term_residuals % data_rows != 0) continue;
+    const int per_row = origin.term_residuals / data_rows;
+    record.row[i] = origin.index_in_term / per_row;
+    const auto key = std::make_pair(origin.term, origin.index_in_term % per_row);
+    record.series[i] = series.emplace(key, static_cast<int>(series.size())).first->second;
+  }
+  record.parameters = problem.TangentSize();
+  record.parameter_names = problem.TangentNames();
+  if (record.parameters > 0) {
+    const Eigen::MatrixXd normal = problem.NormalMatrixInPlace();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
+    if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
+      const Eigen::MatrixXd covariance =
+          ldlt.solve(Eigen::MatrixXd::Identity(record.parameters, record.parameters));
+      const Eigen::VectorXd sd = covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+      if ((sd.array() > 0.0).all() && covariance.allFinite()) {
+        record.correlation =
+            sd.cwiseInverse().asDiagonal() * covariance * sd.cwiseInverse().asDiagonal();
+      }
+    }
+  }
+  return record;
+}
+
+}  // namespace pkmcal

@@ -1,0 +1,165 @@
+// The fit verdict (fit_verdict.h, residual_noise.h): its distributions against closed forms,
+// the trend test against a regression done by hand, and the verdict on simulated 3-PRS data
+// with known noise: consistent when the declared noise is the true one, 3x too large when it
+// is declared 3x too small; a residual trend flagged on the limb whose input is mis-scaled.
+#include "pkmcal/framework/fit_verdict.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <memory>
+
+#include "pkmcal/framework/calibration.h"
+#include "pkmcal/framework/optimizer.h"
+#include "pkmcal/framework/residual_noise.h"
+#include "pkmcal/framework/simulation.h"
+#include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
+#include "support/test_machines.h"
+
+using namespace pkmcal;
+
+namespace {
+
+prs3::Prs3Mechanism Nominal() {
+  return prs3::Prs3Mechanism(prs3::NominalGeometry(testing::NominalDesign()));
+}
+
+struct Verdict {
+  Calibration calibration;
+  FitVerdict verdict;
+};
+
+// The seed's experiment (108 identification rows, ~1 mm errors, offset reflectors) in points
+// form with `noise` on every reflector coordinate, calibrated with the whole plan, the noise
+// declared as `declared` (0: none). `gain` scales the recorded input q1 by 1 / gain: the
+// actuator moves `gain` times what its encoder says.
+Verdict Run(std::uint64_t seed, double noise, double declared, double gain = 1.0) {
+  ExperimentOptions options;
+  options.perturb = 1e-3;
+  options.noise_sigma = noise;
+  options.seed = seed;
+  SimulatedExperiment experiment = SimulateExperiment(Nominal(), options);
+  auto data = std::make_shared<MeasurementSet>(experiment.identify);
+  data->form = MeasurementForm::kPoints;
+  for (Measurement& row : data->rows) row.inputs[0] /= gain;
+  CalibrationOptions calibration_options;
+  calibration_options.refine = true;
+  const prs3::Prs3Mechanism start = Nominal();
+  Verdict out{Calibrate(start, data, GaussNewtonOptimizer(), calibration_options), {}};
+  VerdictOptions verdict_options;
+  if (declared > 0.0) {
+    TrackerNoise tracker;
+    tracker.sigma = declared;
+    ExpectResidualVariances(start, *data, calibration_options, tracker, out.calibration.result);
+    verdict_options.noise_declared = true;
+  }
+  out.verdict = AssessFit(out.calibration.result, *data, verdict_options);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("Chi-squared and F tails against closed forms", "[verdict]") {
+  // dof 2: P(X >= x) = exp(-x / 2); dof 4: exp(-x / 2) (1 + x / 2).
+  for (double x : {0.1, 1.0, 5.991464547107979, 20.0}) {
+    CHECK(ChiSquaredUpperTail(x, 2) == Approx(std::exp(-x / 2)).epsilon(1e-12));
+    CHECK(ChiSquaredUpperTail(x, 4) == Approx(std::exp(-x / 2) * (1 + x / 2)).epsilon(1e-12));
+    CHECK(ChiSquaredLowerTail(x, 2) == Approx(1 - std::exp(-x / 2)).epsilon(1e-12));
+  }
+  // Table values: chi2(1) at 0.95 is 1.959964^2; chi2(2) at 0.95 is -2 ln 0.05.
+  CHECK(ChiSquaredQuantile(0.95, 1) ==
+        Approx(1.959963984540054 * 1.959963984540054).epsilon(1e-10));
+  CHECK(ChiSquaredQuantile(0.95, 2) == Approx(-2 * std::log(0.05)).epsilon(1e-10));
+  // Large dof: mean dof, the quantile near dof + z sqrt(2 dof) (Wilson-Hilferty to 1e-3).
+  const double k = 200, z = 2.326347874040841;  // the normal's 0.99 quantile
+  const double wilson = k * std::pow(1 - 2 / (9 * k) + z * std::sqrt(2 / (9 * k)), 3);
+  CHECK(ChiSquaredQuantile(0.99, k) == Approx(wilson).epsilon(1e-3));
+  // F(2, d2): P(F >= x) = (1 + 2 x / d2)^(-d2 / 2).
+  for (double d2 : {2.0, 7.0, 100.0}) {
+    for (double x : {0.5, 3.0, 20.0}) {
+      CHECK(FisherUpperTail(x, 2, d2) == Approx(std::pow(1 + 2 * x / d2, -d2 / 2)).epsilon(1e-10));
+    }
+  }
+  CHECK(ChiSquaredUpperTail(0.0, 3) == 1.0);
+  CHECK(ChiSquaredUpperTail(INFINITY, 3) == 0.0);
+}
+
+TEST_CASE("TestTrend: the F statistic of a regression done by hand", "[verdict]") {
+  // q = -2..2, y = [1, 0, 0, 0, 1]: by symmetry y = a + c q^2; with t = q^2 (mean 2) Sxx = 14,
+  // Sxy = 4, RSS0 = 1.2, RSS1 = 1.2 - 16 / 14 = 2 / 35; F = ((RSS0 - RSS1) / 2) / (RSS1 / 2)
+  // = 20 on (2, 2) degrees of freedom, p = (1 + 20)^-1.
+  Eigen::VectorXd q(5), y(5);
+  q << -2, -1, 0, 1, 2;
+  y << 1, 0, 0, 0, 1;
+  const TrendTest test = TestTrend(y, q);
+  REQUIRE(test.tested);
+  CHECK(test.d1 == 2);
+  CHECK(test.d2 == 2);
+  CHECK(test.F == Approx(20.0).epsilon(1e-10));
+  CHECK(test.p == Approx(1.0 / 21.0).epsilon(1e-10));
+  // An input that never changes cannot be tested; one with two values has 1 degree of freedom.
+  CHECK_FALSE(TestTrend(y, Eigen::VectorXd::Constant(5, 0.3)).tested);
+  Eigen::VectorXd two(5);
+  two << 0, 1, 0, 1, 0;
+  CHECK(TestTrend(y, two).d1 == 1);
+}
+
+TEST_CASE("Verdict on simulated data: consistent with the true noise, not with a third of it",
+          "[verdict][calibration]") {
+  // 10 seeds; each verdict is designed for a 1% family-wise false-alarm rate over its 9
+  // sub-problems, so a correct propagation fails this loop with probability ~10%... only if
+  // every seed's data were drawn anew: the seeds are fixed, the outcome deterministic.
+  const double sigma = 5e-6;
+  int consistent = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    CAPTURE(seed);
+    const Verdict run = Run(seed, sigma, sigma);
+    REQUIRE(run.verdict.noise.size() == 6);  // planar-linkages rests on limb-planes' estimates
+    REQUIRE(run.verdict.untested.size() == 3);
+    for (const NoiseTest& test : run.verdict.noise) {
+      CAPTURE(test.where.stage, test.where.limb, test.ratio, test.dof);
+      CHECK(test.ratio > 0.8);
+      CHECK(test.ratio < 1.25);
+    }
+    consistent += run.verdict.NoiseConsistent() ? 1 : 0;
+    CHECK(run.verdict.trends.empty());
+  }
+  CHECK(consistent >= 9);
+  const Verdict low = Run(3, sigma, sigma / 3);
+  CHECK_FALSE(low.verdict.NoiseConsistent());
+  for (const NoiseTest& test : low.verdict.noise) {
+    CAPTURE(test.where.stage, test.where.limb);
+    CHECK(test.too_large);
+    CHECK(test.ratio == Approx(3.0).epsilon(0.25));
+  }
+  const std::vector<std::string> lines = VerdictLines(low.verdict);
+  REQUIRE_FALSE(lines.empty());
+  CHECK_THAT(lines[0], Catch::Matchers::Contains("x the declared noise in stage '") &&
+                           Catch::Matchers::Contains("limb") &&
+                           Catch::Matchers::Contains("blunders or errors the model does not have"));
+}
+
+TEST_CASE("Verdict: an actuator gain the model lacks shows as a residual trend on its limb",
+          "[verdict][calibration]") {
+  const double sigma = 5e-6;
+  const Verdict clean = Run(4, sigma, sigma);
+  CHECK(clean.verdict.trends.empty());
+  const Verdict gained = Run(4, sigma, sigma, 1.02);
+  for (const NoiseTest& t : gained.verdict.noise) {
+    UNSCOPED_INFO(t.where.stage << " " << t.where.limb << " ratio " << t.ratio);
+  }
+  REQUIRE_FALSE(gained.verdict.trends.empty());
+  for (const TrendFinding& finding : gained.verdict.trends) {
+    CAPTURE(finding.where.stage, finding.where.limb, finding.input, finding.test.F);
+    CHECK(finding.where.limb == 1);
+    CHECK(finding.input == 1);
+  }
+  const std::vector<std::string> lines = VerdictLines(gained.verdict);
+  bool named = false;
+  for (const std::string& line : lines) {
+    named = named || (line.find("limb 1 follow q1") != std::string::npos);
+  }
+  CHECK(named);
+  // Without declared noise the trend test still runs (it is scale-free).
+  const Verdict undeclared = Run(4, sigma, 0.0, 1.02);
+  CHECK_FALSE(undeclared.verdict.trends.empty());
+}
