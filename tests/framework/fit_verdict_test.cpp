@@ -30,9 +30,11 @@ struct Verdict {
 
 // The seed's experiment (108 identification rows, ~1 mm errors, offset reflectors) in points
 // form with `noise` on every reflector coordinate, calibrated with the whole plan, the noise
-// declared as `declared` (0: none). `gain` scales the recorded input q1 by 1 / gain: the
-// actuator moves `gain` times what its encoder says.
-Verdict Run(std::uint64_t seed, double noise, double declared, double gain = 1.0) {
+// declared as `declared` (0: none). `gain` scales the recorded input q1 by 1 / gain (the
+// actuator moves `gain` times what its encoder says), and `bow` (m) adds bow (q1 / 0.075)^2 to
+// it (an encoder nonlinearity).
+Verdict Run(std::uint64_t seed, double noise, double declared, double gain = 1.0,
+            double bow = 0.0) {
   ExperimentOptions options;
   options.perturb = 1e-3;
   options.noise_sigma = noise;
@@ -40,7 +42,9 @@ Verdict Run(std::uint64_t seed, double noise, double declared, double gain = 1.0
   SimulatedExperiment experiment = SimulateExperiment(Nominal(), options);
   auto data = std::make_shared<MeasurementSet>(experiment.identify);
   data->form = MeasurementForm::kPoints;
-  for (Measurement& row : data->rows) row.inputs[0] /= gain;
+  for (Measurement& row : data->rows) {
+    row.inputs[0] = row.inputs[0] / gain + bow * std::pow(row.inputs[0] / 0.075, 2);
+  }
   CalibrationOptions calibration_options;
   calibration_options.refine = true;
   const prs3::Prs3Mechanism start = Nominal();
@@ -105,9 +109,11 @@ TEST_CASE("TestTrend: the F statistic of a regression done by hand", "[verdict]"
 
 TEST_CASE("Verdict on simulated data: consistent with the true noise, not with a third of it",
           "[verdict][calibration]") {
-  // 10 seeds; each verdict is designed for a 1% family-wise false-alarm rate over its 9
-  // sub-problems, so a correct propagation fails this loop with probability ~10%... only if
-  // every seed's data were drawn anew: the seeds are fixed, the outcome deterministic.
+  // 10 seeds, fixed (the outcome is deterministic). Each verdict is designed for a 1%
+  // family-wise false-alarm rate over its 6 tested sub-problems (both tails, Bonferroni), so
+  // a correct propagation lets at most one seed in ten be called inconsistent (it happened in
+  // none when this was written); each sub-problem's scale stays within 0.8-1.25 of the noise
+  // (~2.3 standard deviations of sqrt(chi2 / dof) on ~104 degrees of freedom).
   const double sigma = 5e-6;
   int consistent = 0;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
@@ -138,28 +144,40 @@ TEST_CASE("Verdict on simulated data: consistent with the true noise, not with a
                            Catch::Matchers::Contains("blunders or errors the model does not have"));
 }
 
-TEST_CASE("Verdict: an actuator gain the model lacks shows as a residual trend on its limb",
+TEST_CASE("Verdict: an input nonlinearity the model lacks shows as a trend on its limb",
           "[verdict][calibration]") {
   const double sigma = 5e-6;
   const Verdict clean = Run(4, sigma, sigma);
   CHECK(clean.verdict.trends.empty());
-  const Verdict gained = Run(4, sigma, sigma, 1.02);
-  for (const NoiseTest& t : gained.verdict.noise) {
-    UNSCOPED_INFO(t.where.stage << " " << t.where.limb << " ratio " << t.ratio);
-  }
-  REQUIRE_FALSE(gained.verdict.trends.empty());
-  for (const TrendFinding& finding : gained.verdict.trends) {
+  // 50 um of bow on q1 (10 sigma at the ends of its range).
+  const Verdict bowed = Run(4, sigma, sigma, 1.0, 5e-5);
+  REQUIRE_FALSE(bowed.verdict.trends.empty());
+  for (const TrendFinding& finding : bowed.verdict.trends) {
     CAPTURE(finding.where.stage, finding.where.limb, finding.input, finding.test.F);
     CHECK(finding.where.limb == 1);
     CHECK(finding.input == 1);
   }
-  const std::vector<std::string> lines = VerdictLines(gained.verdict);
   bool named = false;
-  for (const std::string& line : lines) {
+  for (const std::string& line : VerdictLines(bowed.verdict)) {
     named = named || (line.find("limb 1 follow q1") != std::string::npos);
   }
   CHECK(named);
   // Without declared noise the trend test still runs (it is scale-free).
-  const Verdict undeclared = Run(4, sigma, 0.0, 1.02);
-  CHECK_FALSE(undeclared.verdict.trends.empty());
+  CHECK_FALSE(Run(4, sigma, 0.0, 1.0, 5e-5).verdict.trends.empty());
+}
+
+TEST_CASE("Verdict: an actuator gain the model lacks is caught by the noise test on its limb",
+          "[verdict][calibration]") {
+  // A 2% gain on actuator 1: the joint fit absorbs its part that is polynomial in q1 (so the
+  // trend test need not see it), and leaves residuals several times the noise on limb 1 only.
+  const double sigma = 5e-6;
+  const Verdict gained = Run(4, sigma, sigma, 1.02);
+  CHECK_FALSE(gained.verdict.NoiseConsistent());
+  for (const NoiseTest& test : gained.verdict.noise) {
+    CAPTURE(test.where.stage, test.where.limb, test.ratio);
+    CHECK(test.too_large == (test.where.limb == 1 && test.where.stage == "limb-refinement"));
+  }
+  const std::vector<std::string> lines = VerdictLines(gained.verdict);
+  REQUIRE_FALSE(lines.empty());
+  CHECK_THAT(lines[0], Catch::Matchers::Contains("in stage 'limb-refinement', limb 1"));
 }
