@@ -160,3 +160,8 @@ add_test(NAME cli.calibrate_failure
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/calibrate_failure_test.sh $<TARGET_FILE:pkmcal>
           ${PROJECT_SOURCE_DIR}/examples/data ${PKMCAL_TEST_PLUGIN_DIR})
 set_tests_properties(cli.calibrate_failure PROPERTIES LABELS cli TIMEOUT 600)
+# calibrate --fix, --prior, --sigma and the fit verdict (tests/cli/fit_verdict_test.sh).
+add_test(NAME cli.fit_verdict
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_verdict_test.sh $<TARGET_FILE:pkmcal>
+          ${PROJECT_SOURCE_DIR}/examples/data)
+set_tests_properties(cli.fit_verdict PROPERTIES LABELS cli TIMEOUT 600)
