@@ -7,6 +7,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/optimizer.h"
@@ -18,6 +20,27 @@
 using namespace pkmcal;
 
 namespace {
+
+/// r_i = a x_i + b - y_i: a straight-line fit over blocks a and b.
+class Line final : public Constraint {
+ public:
+  Line(std::vector<double> x, std::vector<double> y) : x_(std::move(x)), y_(std::move(y)) {}
+  std::string Name() const override { return "line"; }
+  int NumResiduals() const override { return static_cast<int>(x_.size()); }
+  std::vector<int> BlockSizes() const override { return {1, 1}; }
+  std::vector<std::string> BlockRoles() const override { return {"a", "b"}; }
+  void Evaluate(const double* const* blocks, double* residuals,
+                double* const* jacobians) const override {
+    for (size_t i = 0; i < x_.size(); ++i) {
+      residuals[i] = blocks[0][0] * x_[i] + blocks[1][0] - y_[i];
+      if (jacobians && jacobians[0]) jacobians[0][i] = x_[i];
+      if (jacobians && jacobians[1]) jacobians[1][i] = 1.0;
+    }
+  }
+
+ private:
+  std::vector<double> x_, y_;
+};
 
 prs3::Prs3Mechanism Nominal() {
   return prs3::Prs3Mechanism(prs3::NominalGeometry(testing::NominalDesign()));
@@ -180,4 +203,50 @@ TEST_CASE("Verdict: an actuator gain the model lacks is caught by the noise test
   const std::vector<std::string> lines = VerdictLines(gained.verdict);
   REQUIRE_FALSE(lines.empty());
   CHECK_THAT(lines[0], Catch::Matchers::Contains("in stage 'limb-refinement', limb 1"));
+}
+
+TEST_CASE("Verdict: weak and correlated parameters of a line fit, against closed forms",
+          "[verdict]") {
+  // x = 10..14: slope and offset correlate by -mean(x) / sqrt(mean(x^2)) = -12 / sqrt(146);
+  // sd(b) = s sqrt(mean(x^2) / (n var(x))) with s^2 = RSS / (n - 2).
+  const std::vector<double> x = {10, 11, 12, 13, 14}, y = {1.0, 1.2, 1.1, 1.5, 1.4};
+  CalibrationPlan plan;
+  plan.initial().AddScalar("a", 0.0);
+  plan.initial().AddScalar("b", 0.0);
+  plan.AddStage({"line", {}, {"a", "b"}, {"a", "b"}, [&](const ParameterStore& parameters) {
+                   std::vector<SubProblem> parts(1);
+                   SubProblem& part = parts[0];
+                   part.label = "all";
+                   part.blocks->Add(parameters.Get("a"));
+                   part.blocks->Add(parameters.Get("b"));
+                   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
+                   part.problem->AddTerm(std::make_shared<Line>(x, y), {"a", "b"});
+                   part.problem->SetFree("a");
+                   part.problem->SetFree("b");
+                   part.write_back = [](const ParameterStore& solved, ParameterStore& out) {
+                     out.Put(solved.Get("a"));
+                     out.Put(solved.Get("b"));
+                   };
+                   return parts;
+                 }});
+  const CalibrationResult result = RunPlan(plan, GaussNewtonOptimizer());
+  const double a = result.parameters->Get("a").value[0], b = result.parameters->Get("b").value[0];
+  double rss = 0.0;
+  for (size_t i = 0; i < x.size(); ++i) rss += std::pow(a * x[i] + b - y[i], 2);
+  const double s = std::sqrt(rss / 3.0), var_x = 2.0, mean_x2 = 146.0;
+  const double sd_b = s * std::sqrt(mean_x2 / (5.0 * var_x));
+  MeasurementSet no_rows;
+  VerdictOptions options;
+  options.sd_tolerance = 0.999 * sd_b;
+  FitVerdict verdict = AssessFit(result, no_rows, options);
+  REQUIRE(verdict.weak.size() == 1);
+  CHECK(verdict.weak[0].name == "b");
+  CHECK(verdict.weak[0].std_dev == Approx(sd_b).epsilon(1e-9));
+  REQUIRE(verdict.correlated.size() == 1);
+  CHECK(verdict.correlated[0].correlation == Approx(-12.0 / std::sqrt(146.0)).epsilon(1e-9));
+  options.sd_tolerance = 1.001 * sd_b;
+  options.correlation_limit = 0.995;
+  verdict = AssessFit(result, no_rows, options);
+  CHECK(verdict.weak.empty());
+  CHECK(verdict.correlated.empty());
 }
