@@ -75,6 +75,8 @@ Eigen::VectorXd BlockPrior::Deviation(const Eigen::VectorXd& value) const {
 AppliedChoices ApplyBlockChoices(const BlockChoices& choices, const ParameterStore& initial,
                                  LeastSquaresProblem& problem, std::set<std::string>* matched) {
   AppliedChoices applied;
+  applied.data_residuals = problem.NumResiduals();
+  if (choices.empty()) return applied;
   ParameterStore& store = problem.store();
   for (const std::string& name : store.Names()) {
     for (const std::string& pattern : choices.fixed) {

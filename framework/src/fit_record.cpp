@@ -1,6 +1,7 @@
 #include "pkmcal/framework/fit_record.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <map>
 
 namespace pkmcal {
@@ -13,13 +14,19 @@ FitRecord RecordFit(const LeastSquaresProblem& problem, int data_residuals, int 
   record.row.assign(static_cast<size_t>(data_residuals), -1);
   record.series.assign(static_cast<size_t>(data_residuals), -1);
   std::map<std::pair<int, int>, int> series;
-  for (int i = 0; i < data_residuals; ++i) {
-    const LeastSquaresProblem::ResidualOrigin origin = problem.OriginOf(i);
-    if (data_rows <= 0 || origin.term_residuals % data_rows != 0) continue;
-    const int per_row = origin.term_residuals / data_rows;
-    record.row[i] = origin.index_in_term / per_row;
-    const auto key = std::make_pair(origin.term, origin.index_in_term % per_row);
-    record.series[i] = series.emplace(key, static_cast<int>(series.size())).first->second;
+  // One OriginOf per term (it names the constraint, a string per call).
+  for (int start = 0; start < data_residuals;) {
+    const LeastSquaresProblem::ResidualOrigin origin = problem.OriginOf(start);
+    const int end = std::min(start + origin.term_residuals, data_residuals);
+    if (data_rows > 0 && origin.term_residuals % data_rows == 0) {
+      const int per_row = origin.term_residuals / data_rows;
+      for (int i = start; i < end; ++i) {
+        record.row[i] = (i - start) / per_row;
+        const auto key = std::make_pair(origin.term, (i - start) % per_row);
+        record.series[i] = series.emplace(key, static_cast<int>(series.size())).first->second;
+      }
+    }
+    start = std::max(end, start + 1);
   }
   record.parameters = problem.TangentSize();
   record.parameter_names = problem.TangentNames();
