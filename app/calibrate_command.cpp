@@ -124,7 +124,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
     std::fprintf(stderr, "pkmcal: warning: %s; kept\n", fault.c_str());
   }
 
-  // The fit verdict (docs/calibration.md); pose-form data need --sigma-rad for it.
+  // The fit verdict (docs/fit-verdict.md); pose-form data need --sigma-rad for it.
   if (noise && (data->form == MeasurementForm::kPoints || noise->sigma_rad > 0.0)) {
     ExpectResidualVariances(*model.mechanism, *data, calibration_options, *noise,
                             calibration.result);

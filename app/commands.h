@@ -60,7 +60,7 @@ struct CalibrateOptions {
   bool keep_unconverged = false;  // write the model of a calibration that is not sound
   int threads = 1;
   // --fix NAME, --prior NAME=SIGMA (repeatable); --sigma, --sigma-rad, --sd-tolerance as typed
-  // (empty: not given), checked by RunCalibrate (docs/calibration.md).
+  // (empty: not given), checked by RunCalibrate (docs/fit-verdict.md).
   std::vector<std::string> fix, prior;
   std::string sigma, sigma_rad, sd_tolerance;
 };

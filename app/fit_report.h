@@ -1,5 +1,5 @@
 #pragma once
-// calibrate's fit options and verdict (docs/calibration.md): --fix, --prior, --sigma,
+// calibrate's fit options and verdict (docs/fit-verdict.md): --fix, --prior, --sigma,
 // --sigma-rad, --sd-tolerance turned into the framework's terms, and the verdict as the
 // report's `fit` object.
 

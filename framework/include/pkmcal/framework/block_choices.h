@@ -3,7 +3,7 @@
 // (`--fix`) and priors around the start (`--prior NAME=SIGMA`, "the rods are 217 mm +- 1 mm").
 // Names are the blocks' names as the report prints them (`limb1.n`, `leg3.L`, a sub-problem's
 // own blocks such as `limb2.r_Q`), with `*` matching any run of characters. RunPlan applies
-// them to every sub-problem of every stage, whatever the mechanism (docs/calibration.md).
+// them to every sub-problem of every stage, whatever the mechanism (docs/fit-verdict.md).
 
 #include <Eigen/Core>
 #include <memory>

@@ -2,7 +2,7 @@
 // The fit verdict: whether a calibration's residuals are what the declared tracker noise
 // predicts, whether they still follow the inputs (an effect the model does not have), which
 // parameters the data barely determine, and which priors the data pull hard against.
-// docs/calibration.md describes the tests and their false-alarm rates.
+// docs/fit-verdict.md describes the tests and their false-alarm rates.
 
 #include <Eigen/Core>
 #include <string>
