@@ -10,6 +10,7 @@ add_executable(pkmcal
   calibrate_command.cpp
   held_out_errors.cpp
   robust_options.cpp
+  fit_report.cpp
   bench_command.cpp
   run_meter.cpp
   plugins_command.cpp

@@ -6,7 +6,9 @@
 
 #include "command_support.h"
 #include "commands.h"
+#include "fit_report.h"
 #include "held_out_errors.h"
+#include "json_numbers.h"
 #include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/calibration.h"
@@ -19,18 +21,6 @@
 namespace pkmcal::app {
 namespace {
 
-nlohmann::json Numbers(const Eigen::VectorXd& v) {
-  nlohmann::json array = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    array.push_back(std::isfinite(v[i]) ? nlohmann::json(v[i]) : nlohmann::json(nullptr));
-  }
-  return array;
-}
-
-nlohmann::json Finite(double x) {
-  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
-}
-
 // The contract's `calibrate --report` object.
 nlohmann::json ReportJson(const std::string& mechanism, const std::string& optimizer,
                           const CalibrationResult& result) {
@@ -40,7 +30,7 @@ nlohmann::json ReportJson(const std::string& mechanism, const std::string& optim
     for (const SubProblemReport& part : stage.parts) {
       nlohmann::json std_dev = nlohmann::json::object();
       for (const auto& [block, values] : part.std_dev_by_block) {
-        std_dev[block] = Numbers(Eigen::Map<const Eigen::VectorXd>(
+        std_dev[block] = FiniteJsonArray(Eigen::Map<const Eigen::VectorXd>(
             values.data(), static_cast<Eigen::Index>(values.size())));
       }
       limbs.push_back({{"limb", part.limb},
@@ -50,9 +40,9 @@ nlohmann::json ReportJson(const std::string& mechanism, const std::string& optim
                        {"rms_history_m", part.summary.rms_history},
                        {"rms_m", part.summary.final_rms()},
                        {"std_dev", std_dev},
-                       {"singular_values", Numbers(part.analysis.singular_values)},
-                       {"condition", Finite(part.analysis.condition)},
-                       {"scaled_condition", Finite(part.analysis.scaled_condition)},
+                       {"singular_values", FiniteJsonArray(part.analysis.singular_values)},
+                       {"condition", FiniteJson(part.analysis.condition)},
+                       {"scaled_condition", FiniteJson(part.analysis.scaled_condition)},
                        {"residuals", part.analysis.num_residuals},
                        {"parameters", part.analysis.parameter_names}});
     }
@@ -69,6 +59,12 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   const std::unique_ptr<Optimizer> optimizer = optimizers.Create(options.optimizer);
   const RobustRequest robust{options.robust, options.loss, options.loss_scale};
   const std::shared_ptr<const RobustLoss> loss = CheckRobustRequest(robust);
+  const BlockChoices choices = ParseBlockChoices(options);
+  const std::optional<TrackerNoise> noise = ParseTrackerNoise(options);
+  VerdictOptions verdict_options;
+  if (!options.sd_tolerance.empty()) {
+    verdict_options.sd_tolerance = PositiveOption("--sd-tolerance", options.sd_tolerance);
+  }
   // Outputs that cannot be written, or clash with each other or an input, fail before the fit.
   const std::vector<std::string> inputs =
       CommandInputs(mechanisms, {options.model, options.data, options.validate});
@@ -93,6 +89,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   // A sub-problem that did not converge ends the calibration at its stage (the later stages
   // would start from whatever it left), unless the user keeps such a model.
   run_options.stop_unconverged = !options.keep_unconverged;
+  run_options.choices = choices;
   std::unique_ptr<ThreadPool> pool;
   if (options.threads > 1) {
     pool = std::make_unique<ThreadPool>(options.threads - 1);  // the caller works too
@@ -113,7 +110,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
     return std::move(calibrate_as_requested(std::move(rows)).calibration);
   };
   RobustOutcome outcome = calibrate_as_requested(data);
-  const Calibration& calibration = outcome.calibration;
+  Calibration& calibration = outcome.calibration;
 
   // A failed sub-problem (non-finite values) leaves no model to write, kept or not.
   for (const StageReport& stage : calibration.result.stages) {
@@ -141,6 +138,24 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   // Held-out errors: of the identified model on --validate's rows, and the K-fold estimate.
   const HeldOutErrors held_out_errors =
       EstimateHeldOutErrors(*calibration.identified, *data, held_out, options, calibrate);
+  // The fit verdict (docs/fit-verdict.md); pose-form data need --sigma-rad for it.
+  if (noise && (data->form == MeasurementForm::kPoints || noise->sigma_rad > 0.0)) {
+    ExpectResidualVariances(*model.mechanism, *data, calibration_options, *noise,
+                            calibration.result);
+    verdict_options.noise_declared = true;
+  } else if (noise) {
+    verdict_options.noise_note =
+        "pose-form data: declare the orientation noise too (--sigma-rad); the residuals' "
+        "scale is not tested";
+  }
+  const FitVerdict verdict = AssessFit(calibration.result, *data, verdict_options);
+  for (const PriorTension& tension : verdict.tensions) {
+    std::fprintf(stderr,
+                 "pkmcal: warning: stage '%s', limb %d: %s lies %.3g sigma from its prior's "
+                 "centre: the data pull hard against the prior\n",
+                 tension.where.stage.c_str(), tension.where.limb, tension.prior.block.c_str(),
+                 tension.prior.pull);
+  }
 
   ModelWriter identified;
   calibration.identified->WriteIdentified(identified);
@@ -163,6 +178,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
       json["outliers"] = OutliersJson(outcome.outliers);
       json["rows_used"] = outcome.rows_used;
     }
+    json["fit"] = FitJson(verdict, calibration.result, noise);
     report = OutputJson(json, 2) + "\n";
   }
   WriteOutputs({{options.out, out.Format()}, {options.report, report}}, inputs);
@@ -188,6 +204,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
       !gains.empty()) {
     fmt::print("gains: {}\n", gains);
   }
+  for (const std::string& line : VerdictLines(verdict)) fmt::print("{}\n", line);
   fmt::print("wrote {}{}\n", options.out, report.empty() ? "" : " and " + options.report);
   return 0;
 }

@@ -4,6 +4,7 @@
 // pkmcal::Error (exit 1) or pkmcal::UsageError (exit 2) with a one-line message.
 
 #include <string>
+#include <vector>
 
 #include "pkmcal/framework/mechanism_registry.h"
 
@@ -67,6 +68,10 @@ struct CalibrateOptions {
   int threads = 1;
   bool robust = false;           // --robust (docs/robust.md)
   std::string loss, loss_scale;  // --loss NAME --loss-scale S; empty: not given
+  // --fix NAME, --prior NAME=SIGMA (repeatable); --sigma, --sigma-rad, --sd-tolerance as typed
+  // (empty: not given), checked by RunCalibrate (docs/fit-verdict.md).
+  std::vector<std::string> fix, prior;
+  std::string sigma, sigma_rad, sd_tolerance;
 };
 /// The bound of `calibrate --threads` (a usage error above it): more threads than sub-problems
 /// gain nothing, and each costs a stack.

@@ -193,6 +193,19 @@ int main(int argc, char** argv) {
   cal_cmd->add_option("--loss", calibrate.loss,
                       "Robust loss on each row's residuals: huber, soft_l1, cauchy or tukey");
   cal_cmd->add_option("--loss-scale", calibrate.loss_scale, "The loss's scale (m; needs --loss)");
+  cal_cmd->add_option("--fix", calibrate.fix,
+                      "Keep these parameter blocks at their start (repeatable; * is a wildcard)");
+  cal_cmd->add_option("--prior", calibrate.prior,
+                      "NAME=SIGMA: a prior of SIGMA (m or rad) around the block's start "
+                      "(repeatable)");
+  cal_cmd->add_option("--sigma", calibrate.sigma,
+                      "Tracker noise (m) per reflector coordinate (points form) or position "
+                      "coordinate (pose form), for the fit verdict");
+  cal_cmd->add_option("--sigma-rad", calibrate.sigma_rad,
+                      "Orientation noise (rad) per axis of pose-form data, for the fit verdict");
+  cal_cmd->add_option("--sd-tolerance", calibrate.sd_tolerance,
+                      "Flag parameters whose standard deviation exceeds this (m or rad; "
+                      "default 1e-3)");
   cal_cmd->callback(
       [&] { run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); }; });
 

@@ -25,6 +25,10 @@ add_library(pkmcal_framework
   src/optimizer_registry.cpp
   src/identification_analysis.cpp
   src/calibration_plan.cpp
+  src/block_choices.cpp
+  src/fit_record.cpp
+  src/fit_verdict.cpp
+  src/residual_noise.cpp
   src/calibration.cpp
   src/robust_calibration.cpp
   src/calibration_methods.cpp

@@ -31,6 +31,8 @@ add_executable(pkmcal_tests
   framework/cross_validation_test.cpp
   framework/manifold_test.cpp
   framework/calibration_plan_test.cpp
+  framework/block_choices_test.cpp
+  framework/fit_verdict_test.cpp
   framework/plan_building_test.cpp
   framework/actuator_gains_test.cpp
   framework/normal_matrix_test.cpp
@@ -190,3 +192,8 @@ add_test(NAME cli.calibrate_failure
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/calibrate_failure_test.sh $<TARGET_FILE:pkmcal>
           ${PROJECT_SOURCE_DIR}/examples/data ${PKMCAL_TEST_PLUGIN_DIR})
 set_tests_properties(cli.calibrate_failure PROPERTIES LABELS cli TIMEOUT 600)
+# calibrate --fix, --prior, --sigma and the fit verdict (tests/cli/fit_verdict_test.sh).
+add_test(NAME cli.fit_verdict
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_verdict_test.sh $<TARGET_FILE:pkmcal>
+          ${PROJECT_SOURCE_DIR}/examples/data)
+set_tests_properties(cli.fit_verdict PROPERTIES LABELS cli TIMEOUT 600)

@@ -10,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "pkmcal/framework/block_choices.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/fit_record.h"
 #include "pkmcal/framework/identification_analysis.h"
 #include "pkmcal/framework/least_squares_problem.h"
 #include "pkmcal/framework/measurement.h"
@@ -92,7 +94,10 @@ struct SubProblemReport {
   /// PlanRunOptions::data: the norm of the row's residual block (LeastSquaresProblem::
   /// SetRowLoss) and its weight rho' (no weights where the loss function gave no loss).
   std::vector<double> row_residual_norms, row_weights;
-  int row_block_size = 0;  ///< residuals per row in this sub-problem
+  int row_block_size = 0;            ///< residuals per row in this sub-problem
+  FitRecord fit;                     ///< residuals and correlations for the fit verdict
+  std::vector<std::string> fixed;    ///< blocks PlanRunOptions::choices kept at their start
+  std::vector<PriorOutcome> priors;  ///< the priors PlanRunOptions::choices put on it
 };
 
 struct StageReport {
@@ -131,6 +136,10 @@ struct PlanRunOptions {
   /// A robust loss on each sub-problem's row blocks (LeastSquaresProblem::SetRowLoss over the
   /// rows of `data`), by stage name and limb; unset, or a null loss, leaves plain squares.
   std::function<std::shared_ptr<const RobustLoss>(const std::string& stage, int limb)> loss;
+  /// Blocks to keep at their start and priors (block_choices.h), applied to each sub-problem
+  /// after its stage builds it. A sub-problem left with nothing free is not solved. A pattern
+  /// that matches no block of the plan is an Error naming it.
+  BlockChoices choices;
 };
 
 /// Runs the plan's stages in order with `optimizer`. Throws DegenerateDataError before
