@@ -11,6 +11,7 @@
 
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/line_scanner.h"
 
 namespace pkmcal {
 namespace {
@@ -20,37 +21,6 @@ constexpr const char* kIgnoredColumns[] = {
     "x",   "y",   "z",   "qw",  "qx",  "qy",  "qz",  "m1x", "m1y", "m1z", "m2x", "m2y", "m2z",
     "m3x", "m3y", "m3z", "n1x", "n1y", "n1z", "n2x", "n2y", "n2z", "n3x", "n3y", "n3z"};
 
-struct Field {
-  std::string_view text;    // without the blanks around it
-  std::int64_t column = 0;  // 1-based byte column of its first character
-};
-
-bool IsBlank(char c) { return c == ' ' || c == '\t'; }
-
-std::string_view Trim(std::string_view s, size_t* leading = nullptr) {
-  size_t begin = 0, end = s.size();
-  while (begin < end && IsBlank(s[begin])) ++begin;
-  while (end > begin && IsBlank(s[end - 1])) --end;
-  if (leading) *leading = begin;
-  return s.substr(begin, end - begin);
-}
-
-std::vector<Field> SplitFields(std::string_view line) {
-  std::vector<Field> fields;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    const std::string_view raw = line.substr(
-        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
-    size_t leading = 0;
-    const std::string_view text = Trim(raw, &leading);
-    fields.push_back({text, static_cast<std::int64_t>(start + leading) + 1});
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return fields;
-}
-
 class InputsParser {
  public:
   InputsParser(const std::string& source, int num_actuators)
@@ -58,25 +28,16 @@ class InputsParser {
 
   std::vector<InputRow> Parse(const std::string& text) {
     std::vector<InputRow> rows;
-    std::string_view all(text);
-    if (all.substr(0, 3) == "\xEF\xBB\xBF") all.remove_prefix(3);  // UTF-8 byte-order mark
-    std::int64_t line_number = 0;
     bool have_header = false;
-    size_t start = 0;
-    while (start <= all.size()) {
-      const size_t newline = all.find('\n', start);
-      std::string_view line = all.substr(
-          start, newline == std::string_view::npos ? std::string_view::npos : newline - start);
-      start = newline == std::string_view::npos ? all.size() + 1 : newline + 1;
-      ++line_number;
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      const std::string_view trimmed = Trim(line);
+    LineScanner lines(text);
+    for (TextLine line; lines.Next(&line);) {
+      const std::string_view trimmed = TrimBlanks(line.text);
       if (trimmed.empty() || trimmed.front() == '#') continue;
       if (!have_header) {
-        ReadHeader(line, line_number);
+        ReadHeader(line.text, line.number);
         have_header = true;
       } else {
-        rows.push_back(ReadRow(line, line_number, static_cast<int>(rows.size()) + 1));
+        rows.push_back(ReadRow(line.text, line.number, static_cast<int>(rows.size()) + 1));
       }
     }
     if (!have_header) Fail(0, 0, "no header line (the file is empty or only comments)");
@@ -90,7 +51,7 @@ class InputsParser {
   }
 
   void ReadHeader(std::string_view line, std::int64_t line_number) {
-    header_ = SplitFields(line);
+    SplitCsvFields(line, &header_);
     std::set<std::string> known = {"id"};
     for (int i = 1; i <= num_actuators_; ++i) known.insert(fmt::format("q{}", i));
     for (const char* name : kIgnoredColumns) known.insert(name);
@@ -118,7 +79,7 @@ class InputsParser {
     if (seen.count("id")) id_field_ = static_cast<std::int64_t>(seen["id"]);
   }
 
-  double Number(const Field& f, int input, std::int64_t line_number) const {
+  double Number(const CsvField& f, int input, std::int64_t line_number) const {
     const std::string name = fmt::format("q{}", input);
     if (f.text.empty()) Fail(line_number, f.column, fmt::format("column '{}': empty value", name));
     std::string_view digits = f.text;
@@ -144,8 +105,9 @@ class InputsParser {
     return value;
   }
 
-  InputRow ReadRow(std::string_view line, std::int64_t line_number, int data_row) const {
-    const std::vector<Field> fields = SplitFields(line);
+  InputRow ReadRow(std::string_view line, std::int64_t line_number, int data_row) {
+    SplitCsvFields(line, &fields_);
+    const std::vector<CsvField>& fields = fields_;
     if (fields.size() != header_.size()) {
       const std::int64_t column = fields.size() > header_.size()
                                       ? fields[header_.size()].column
@@ -158,7 +120,7 @@ class InputsParser {
     static_assert(kMaxInputBytes < static_cast<std::uint64_t>(INT32_MAX));
     row.line = static_cast<int>(line_number);
     if (id_field_ >= 0) {
-      const Field& f = fields[static_cast<size_t>(id_field_)];
+      const CsvField& f = fields[static_cast<size_t>(id_field_)];
       if (f.text.empty()) Fail(line_number, f.column, "column 'id': empty value");
       size_t bad = 0;
       if (!IsValidUtf8(f.text, &bad)) {
@@ -179,7 +141,8 @@ class InputsParser {
 
   std::string source_;
   int num_actuators_;
-  std::vector<Field> header_;
+  std::vector<CsvField> header_;
+  std::vector<CsvField> fields_;      // the row being read, split (its capacity reused)
   std::vector<size_t> input_fields_;  // field index of q1..qN
   std::int64_t id_field_ = -1;
 };

@@ -24,39 +24,8 @@ constexpr const char* kPointColumns[] = {"m1x", "m1y", "m1z", "m2x", "m2y", "m2z
                                          "m3x", "m3y", "m3z", "n1x", "n1y", "n1z",
                                          "n2x", "n2y", "n2z", "n3x", "n3y", "n3z"};
 
-struct Field {
-  std::string_view text;    // trimmed
-  std::int64_t column = 0;  // 1-based byte column of the field's first character
-};
-
-bool IsBlank(char c) { return c == ' ' || c == '\t'; }
-
-std::string_view Trim(std::string_view s, size_t* leading = nullptr) {
-  size_t begin = 0, end = s.size();
-  while (begin < end && IsBlank(s[begin])) ++begin;
-  while (end > begin && IsBlank(s[end - 1])) --end;
-  if (leading) *leading = begin;
-  return s.substr(begin, end - begin);
-}
-
-// The comma-separated fields of `line`, trimmed, into `fields` (cleared first; its capacity
-// is kept, so a reader that passes the same vector for every row allocates once).
-void SplitFields(std::string_view line, std::vector<Field>* fields) {
-  fields->clear();
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    size_t begin = start, end = comma == std::string_view::npos ? line.size() : comma;
-    while (begin < end && IsBlank(line[begin])) ++begin;
-    while (end > begin && IsBlank(line[end - 1])) --end;
-    fields->push_back({line.substr(begin, end - begin), static_cast<std::int64_t>(begin) + 1});
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-}
-
 bool IsContent(std::string_view line) {
-  const std::string_view trimmed = Trim(line);
+  const std::string_view trimmed = TrimBlanks(line);
   return !trimmed.empty() && trimmed.front() != '#';
 }
 
@@ -117,7 +86,7 @@ class Parser {
 
  private:
   void ReadHeader(std::string_view line, std::int64_t line_number, MeasurementForm* form) {
-    SplitFields(line, &header_);
+    SplitCsvFields(line, &header_);
     std::map<std::string, int> known;  // column name -> role index
     known["id"] = 0;
     for (int i = 1; i <= num_actuators_; ++i) known[fmt::format("q{}", i)] = 0;
@@ -169,7 +138,7 @@ class Parser {
   // For an unknown column, names the required columns the header lacks, to help with typos.
   std::string MissingSuffix(const std::string&) const {
     std::vector<std::string> names;
-    for (const Field& f : header_) names.emplace_back(f.text);
+    for (const CsvField& f : header_) names.emplace_back(f.text);
     auto has = [&](const std::string& n) {
       for (const auto& name : names)
         if (name == n) return true;
@@ -185,7 +154,7 @@ class Parser {
 
   // The value `k` (an index into names_ and field_of_) of the row split into fields_.
   double Number(size_t k, std::int64_t line_number) const {
-    const Field& f = fields_[field_of_[k]];
+    const CsvField& f = fields_[field_of_[k]];
     const std::string& name = names_[k];
     if (f.text.empty()) Fail(line_number, f.column, fmt::format("column '{}': empty value", name));
     std::string_view digits = f.text;
@@ -229,7 +198,7 @@ class Parser {
 
   void ReadRow(std::string_view line, std::int64_t line_number, size_t data_row,
                MeasurementForm form, Measurement* m) {
-    SplitFields(line, &fields_);
+    SplitCsvFields(line, &fields_);
     if (fields_.size() != header_.size()) {
       const std::int64_t column = fields_.size() > header_.size()
                                       ? fields_[header_.size()].column
@@ -242,7 +211,7 @@ class Parser {
     static_assert(kMaxInputBytes < static_cast<std::uint64_t>(INT32_MAX));
     m->line = static_cast<int>(line_number);
     if (id_field_) {
-      const Field& f = fields_[*id_field_];
+      const CsvField& f = fields_[*id_field_];
       if (f.text.empty()) Fail(line_number, f.column, "column 'id': empty value");
       size_t bad = 0;
       if (!IsValidUtf8(f.text, &bad)) {
@@ -284,11 +253,11 @@ class Parser {
 
   std::string source_;
   int num_actuators_;
-  std::vector<Field> header_;
+  std::vector<CsvField> header_;
   std::optional<size_t> id_field_;  // the id's field, if the header has one
   std::vector<std::string> names_;  // each value's column: q1..qN, then the pose's or points'
   std::vector<size_t> field_of_;    // each value's field
-  std::vector<Field> fields_;       // the row being read, split
+  std::vector<CsvField> fields_;    // the row being read, split
   std::vector<double> values_;      // its values, in the order of names_
 };
 
@@ -311,7 +280,7 @@ std::string FormatMeasurementCsv(const MeasurementSet& set,
   // An id is any text without commas, so it may start with '#'; a line that does is a
   // comment, so then the id column goes last.
   const bool id_last = std::any_of(set.rows.begin(), set.rows.end(), [](const Measurement& m) {
-    return !Trim(m.id).empty() && Trim(m.id).front() == '#';
+    return !TrimBlanks(m.id).empty() && TrimBlanks(m.id).front() == '#';
   });
   std::string line;
   auto end_line = [&](const std::string& id) {

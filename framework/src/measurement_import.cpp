@@ -583,8 +583,6 @@ struct ForeignField {
   std::int64_t column = 0;  // 1-based character column of its first character
 };
 
-bool IsBlank(char c) { return c == ' ' || c == '\t'; }
-
 ForeignField MakeField(std::string_view line, size_t begin, size_t end) {
   while (begin < end && IsBlank(line[begin])) ++begin;
   while (end > begin && IsBlank(line[end - 1])) --end;

@@ -2,8 +2,10 @@
 // The lines of a text in memory, for the readers of line-based files (the measurement CSV,
 // the foreign files of `pkmcal import`): one scan, no copies.
 
+#include <cstddef>
 #include <cstdint>
 #include <string_view>
+#include <vector>
 
 namespace pkmcal {
 
@@ -38,5 +40,40 @@ class LineScanner {
   std::string_view rest_;
   std::int64_t number_ = 0;
 };
+
+/// A blank inside a line: a space or a tab.
+inline bool IsBlank(char c) { return c == ' ' || c == '\t'; }
+
+/// `s` without the blanks around it; `leading` (optional) receives how many led.
+inline std::string_view TrimBlanks(std::string_view s, std::size_t* leading = nullptr) {
+  std::size_t begin = 0, end = s.size();
+  while (begin < end && IsBlank(s[begin])) ++begin;
+  while (end > begin && IsBlank(s[end - 1])) --end;
+  if (leading) *leading = begin;
+  return s.substr(begin, end - begin);
+}
+
+/// One comma-separated field of a line, without the blanks around it.
+struct CsvField {
+  std::string_view text;
+  std::int64_t column = 0;  ///< 1-based byte column of its first character
+};
+
+/// The comma-separated fields of `line` into `fields` (cleared first; its capacity is kept, so
+/// a reader that passes the same vector for every row allocates once). No quoting: the
+/// contract's CSV has none.
+inline void SplitCsvFields(std::string_view line, std::vector<CsvField>* fields) {
+  fields->clear();
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    std::size_t begin = start, end = comma == std::string_view::npos ? line.size() : comma;
+    while (begin < end && IsBlank(line[begin])) ++begin;
+    while (end > begin && IsBlank(line[end - 1])) --end;
+    fields->push_back({line.substr(begin, end - begin), static_cast<std::int64_t>(begin) + 1});
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+}
 
 }  // namespace pkmcal
