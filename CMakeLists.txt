@@ -20,6 +20,10 @@ option(PKMCAL_WERROR "Treat the project's compiler warnings as errors" OFF)
 # Precompiled headers (Eigen, fmt, the standard library; Catch2 for the tests, nlohmann-json
 # for the command line): parsed once per target instead of once per source.
 option(PKMCAL_PRECOMPILED_HEADERS "Precompile the heavy common headers" ON)
+# Unity builds of the libraries: their sources compiled eight to a translation unit, so the
+# headers and templates they share are compiled once per batch (measured on a fresh build of the
+# libraries: 284 s of CPU plain, 203 s in unity batches). Off for a faster edit-compile loop.
+option(PKMCAL_UNITY_BUILD "Compile the libraries' sources in batches (unity build)" ON)
 option(PKMCAL_FUZZ "Build the libFuzzer harnesses (tests/fuzz; clang only; scripts/fuzz.sh)" OFF)
 
 # Dependencies: Debian packages only (scripts/install-deps.sh installs them).
@@ -59,10 +63,15 @@ endif()
 
 include(cmake/PkmcalPrecompiledHeaders.cmake)
 
+# The libraries build in unity batches (PKMCAL_UNITY_BUILD); the command line sets its own
+# (app/CMakeLists.txt); examples and tests compile source by source.
+set(CMAKE_UNITY_BUILD ${PKMCAL_UNITY_BUILD})
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
 add_subdirectory(framework)
 add_subdirectory(constraints)
 add_subdirectory(mechanisms)
 add_subdirectory(plugins)
+set(CMAKE_UNITY_BUILD OFF)
 add_subdirectory(app)
 add_subdirectory(examples)
 
