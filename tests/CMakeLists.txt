@@ -15,6 +15,7 @@ target_compile_options(pkmcal_catch_main PRIVATE -O0)
 add_executable(pkmcal_tests
   support/test_machines.cpp
   framework/rotation_test.cpp
+  framework/forward_kinematics_test.cpp
   framework/reflector_frame_test.cpp
   framework/measurement_csv_test.cpp
   framework/measurement_csv_benchmark_test.cpp

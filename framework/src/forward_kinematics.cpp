@@ -3,8 +3,121 @@
 #include <fmt/format.h>
 
 #include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <utility>
 
 namespace pkmcal {
+namespace {
+
+// LU with partial pivoting of a 6 x 6 matrix in a plain row-major array, its loops unrolled:
+// a fifth of the instructions of Eigen's dynamic-stride kernel, whose reciprocal-condition
+// estimate also cost more than the closure.
+struct Lu6 {
+  double a[6][6];      // L (unit, below the diagonal) and U of P J = L U
+  int perm[6];         // step k exchanged rows k and perm[k]
+  double norm1 = 0.0;  // ||J||_1, the largest column sum of |J|
+  bool zero_pivot = false;
+
+  explicit Lu6(const Matrix6d& J) {
+#pragma GCC unroll 6
+    for (int c = 0; c < 6; ++c) {
+      double column = 0.0;
+#pragma GCC unroll 6
+      for (int r = 0; r < 6; ++r) {
+        a[r][c] = J(r, c);
+        column += std::abs(J(r, c));
+      }
+      norm1 = std::max(norm1, column);
+    }
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k) {
+      int p = k;
+      double best = std::abs(a[k][k]);
+#pragma GCC unroll 6
+      for (int i = k + 1; i < 6; ++i) {
+        const double v = std::abs(a[i][k]);
+        if (v > best) {
+          best = v;
+          p = i;
+        }
+      }
+      perm[k] = p;
+      if (p != k) {
+#pragma GCC unroll 6
+        for (int j = 0; j < 6; ++j) std::swap(a[k][j], a[p][j]);
+      }
+      if (!(best > 0.0)) {
+        zero_pivot = true;
+        return;
+      }
+      const double inverse = 1.0 / a[k][k];
+#pragma GCC unroll 6
+      for (int i = k + 1; i < 6; ++i) {
+        const double l = a[i][k] * inverse;
+        a[i][k] = l;
+#pragma GCC unroll 6
+        for (int j = k + 1; j < 6; ++j) a[i][j] -= l * a[k][j];
+      }
+    }
+  }
+
+  // True when the reciprocal condition number of J is certainly above `threshold`:
+  // |T^-1| <= M(T)^-1 entrywise for a triangular T and its comparison matrix M(T)
+  // (|diagonal|, -|off-diagonal|), so one triangular solve with each factor bounds
+  // ||J^-1||_1 <= ||U^-1||_1 ||L^-1||_1 from above. Eigen's estimate never exceeds
+  // ||J^-1||_1, so where this holds its test passes too; where not, the estimate decides.
+  bool CertainlyAbove(double threshold) const {
+    if (zero_pivot || !std::isfinite(norm1)) return false;
+    double x[6];
+    double u_bound = 0.0, l_bound = 0.0;
+    // Column sums of M(U)^-1: M(U)^T x = 1, forward (U^T is lower triangular).
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j) {
+      double sum = 1.0;
+#pragma GCC unroll 6
+      for (int i = 0; i < j; ++i) sum += std::abs(a[i][j]) * x[i];
+      x[j] = sum / std::abs(a[j][j]);
+      u_bound = std::max(u_bound, x[j]);
+    }
+    // The same for the unit lower factor: M(L)^T is upper triangular.
+#pragma GCC unroll 6
+    for (int j = 5; j >= 0; --j) {
+      double sum = 1.0;
+#pragma GCC unroll 6
+      for (int i = j + 1; i < 6; ++i) sum += std::abs(a[i][j]) * x[i];
+      x[j] = sum;
+      l_bound = std::max(l_bound, x[j]);
+    }
+    // A factor 2 covers the round-off of the bound itself.
+    return 2.0 * norm1 * u_bound * l_bound * threshold < 1.0;
+  }
+
+  // J^-1 b with the factors.
+  Vector6d Solve(const Vector6d& b) const {
+    double y[6];
+#pragma GCC unroll 6
+    for (int i = 0; i < 6; ++i) y[i] = b[i];
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k) std::swap(y[k], y[perm[k]]);
+#pragma GCC unroll 6
+    for (int i = 1; i < 6; ++i) {
+#pragma GCC unroll 6
+      for (int j = 0; j < i; ++j) y[i] -= a[i][j] * y[j];
+    }
+    Vector6d x;
+#pragma GCC unroll 6
+    for (int i = 5; i >= 0; --i) {
+      double sum = y[i];
+#pragma GCC unroll 6
+      for (int j = i + 1; j < 6; ++j) sum -= a[i][j] * x[j];
+      x[i] = sum / a[i][i];
+    }
+    return x;
+  }
+};
+
+}  // namespace
 
 std::string ForwardKinematicsResult::Describe() const {
   switch (status) {
@@ -60,13 +173,20 @@ ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
       result.status = ForwardKinematicsStatus::kNotConverged;
       return result;
     }
-    const Eigen::PartialPivLU<Matrix6d> lu(J);
-    // The reciprocal condition estimate guards against a singular configuration.
-    if (!(lu.rcond() > 1e-14)) {
-      result.status = ForwardKinematicsStatus::kSingular;
-      return result;
+    // The reciprocal condition estimate guards against a singular configuration; a cheap
+    // bound from the factors spares it where the matrix is certainly far from singular.
+    const Lu6 lu(J);
+    Vector6d step;
+    if (lu.CertainlyAbove(1e-14)) {
+      step = -lu.Solve(c);
+    } else {
+      const Eigen::PartialPivLU<Matrix6d> exact(J);
+      if (!(exact.rcond() > 1e-14)) {
+        result.status = ForwardKinematicsStatus::kSingular;
+        return result;
+      }
+      step = -exact.solve(c);
     }
-    const Vector6d step = -lu.solve(c);
     result.pose = RetractPose(result.pose, step);
     ++result.iterations;
     small_step = step.lpNorm<Eigen::Infinity>() <= options.step_tolerance;

@@ -1,5 +1,6 @@
 #include "pkmcal/framework/rotation.h"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -92,6 +93,34 @@ double WrapAngle(double angle) {
 }
 
 Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& matrix) {
+  // With H = U S V^T (scaled to unit norm) and e = det(U) det(V), the nearest proper rotation
+  // is U diag(1, 1, e) V^T. The cofactor matrix is e U diag(s2 s3, s1 s3, s1 s2) V^T: adding
+  // it keeps U and V and moves the singular values to s_k + e s_i s_j, all positive when
+  // e = 1, the last one negative when e = -1 (unless s2 and s3 nearly tie); either way the
+  // sum has a positive determinant, and its orthogonal polar factor is the answer. So a
+  // rank-2 H (a fit of three points) and a reflected one need no SVD: Higham's scaled Newton
+  // iteration X <- (g X + X^-T / g) / 2 reaches the polar factor in a few closed-form 3 x 3
+  // inverses. Its convergence is quadratic: once a step is below 1e-9 the iterate it
+  // produced is exact to round-off.
+  const double norm = matrix.norm();
+  if (std::isfinite(norm) && norm > 0.0) {
+    const Eigen::Matrix3d h = matrix / norm;
+    Eigen::Matrix3d x;
+    for (int j = 0; j < 3; ++j) x.col(j) = h.col((j + 1) % 3).cross(h.col((j + 2) % 3));
+    x += h;
+    if (x.determinant() > 1e-6) {
+      for (int iteration = 0; iteration < 30; ++iteration) {
+        const Eigen::Matrix3d inverse_t = x.inverse().transpose();
+        const double g = std::sqrt(std::sqrt(inverse_t.squaredNorm() / x.squaredNorm()));
+        const Eigen::Matrix3d next = 0.5 * (g * x + inverse_t / g);
+        const double change = (next - x).norm();
+        x = next;
+        if (change <= 1e-9) return x;
+      }
+    }
+  }
+  // Nearly tied weakest singular values of a reflection, (nearly) rank 1, non-finite, or the
+  // rare non-convergence: the SVD.
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(matrix, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
   if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) d(2, 2) = -1.0;

@@ -1,7 +1,9 @@
 #include "pkmcal/framework/rotation.h"
 
+#include <Eigen/SVD>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <random>
 
 #include "pkmcal/framework/pose.h"
 #include "pkmcal/framework/random_stream.h"
@@ -109,4 +111,40 @@ TEST_CASE("NearestRotation: the polar factor") {
   const Eigen::Matrix3d fixed = NearestRotation(noisy);
   CHECK((fixed.transpose() * fixed - Eigen::Matrix3d::Identity()).norm() < 1e-14);
   CHECK(fixed.determinant() == Approx(1.0));
+}
+
+TEST_CASE("NearestRotation: stretched rotations and reflections") {
+  // R S with S symmetric positive definite has the polar factor R (closed form).
+  const Eigen::Matrix3d R = RotationFromEulerUVW(-1.1, 0.4, 2.5);
+  const Eigen::Matrix3d Q = RotationFromEulerUVW(0.3, -0.8, 0.9);
+  const Eigen::Matrix3d S = Q * Eigen::Vector3d(5.0, 0.7, 0.02).asDiagonal() * Q.transpose();
+  CHECK((NearestRotation(R * S) - R).norm() < 1e-13);
+  CHECK((NearestRotation(1e-6 * R * S) - R).norm() < 1e-13);
+  // R diag(3, 2, -0.5): the nearest proper rotation flips the weakest direction back: R.
+  const Eigen::Matrix3d flipped = R * Eigen::Vector3d(3.0, 2.0, -0.5).asDiagonal();
+  CHECK((NearestRotation(flipped) - R).norm() < 1e-13);
+  // Rank-deficient: still a proper rotation.
+  const Eigen::Matrix3d flat = R * Eigen::Vector3d(1.0, 1.0, 0.0).asDiagonal();
+  const Eigen::Matrix3d fixed = NearestRotation(flat);
+  CHECK((fixed.transpose() * fixed - Eigen::Matrix3d::Identity()).norm() < 1e-13);
+  CHECK(fixed.determinant() == Approx(1.0));
+  CHECK((fixed.leftCols<2>() - R.leftCols<2>()).norm() < 1e-13);
+}
+
+TEST_CASE("NearestRotation: agrees with the SVD's U diag(1, 1, det(U V^T)) V^T") {
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::Matrix3d m;
+    for (int k = 0; k < 9; ++k) m(k) = uniform(random);
+    if (trial % 3 == 0) m.col(2) = 0.3 * m.col(0) - 0.8 * m.col(1);  // rank 2
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Vector3d s = svd.singularValues();
+    if (s[1] - s[2] < 1e-3 * s[0]) continue;  // the answer is ill-determined there
+    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+    d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+    const Eigen::Matrix3d expected = svd.matrixU() * d * svd.matrixV().transpose();
+    INFO("trial " << trial);
+    CHECK((NearestRotation(m) - expected).norm() < 1e-11);
+  }
 }

@@ -1,0 +1,91 @@
+// Forward kinematics' Newton solver and its singularity guard, on a machine whose closure is
+// linear in the platform position: c = M [p; 0] - q, so J_c_pose = M (zero on rotation
+// only where M's right half is) and the solution is p = the first three of M^-1 q.
+#include "pkmcal/framework/forward_kinematics.h"
+
+#include <Eigen/LU>
+#include <catch2/catch.hpp>
+
+#include "pkmcal/framework/mechanism.h"
+
+namespace pkmcal {
+namespace {
+
+class LinearMachine final : public Mechanism {
+ public:
+  explicit LinearMachine(const Matrix6d& m) : m_(m) {}
+  std::string name() const override { return "linear"; }
+  int num_actuators() const override { return 6; }
+  void EvaluateClosure(const Eigen::VectorXd& q, const Pose& pose, Vector6d* c,
+                       const ClosureJacobians& jacobians) const override {
+    Vector6d x = Vector6d::Zero();
+    x.head<3>() = pose.position;
+    *c = m_ * x - q;
+    if (jacobians.J_c_pose) *jacobians.J_c_pose = m_;
+    if (jacobians.J_c_inputs) *jacobians.J_c_inputs = -Eigen::MatrixXd::Identity(6, 6);
+  }
+  Pose InitialGuess(const Eigen::VectorXd&) const override { return Pose(); }
+  InverseKinematicsResult InverseKinematics(const Pose&) const override { return {}; }
+  void WriteIdentified(ModelWriter&) const override {}
+  std::unique_ptr<Mechanism> ReExpressed(const Pose&, const Pose&) const override {
+    return nullptr;
+  }
+  std::unique_ptr<Mechanism> Perturbed(double, RandomStream&) const override { return nullptr; }
+  double PlatformRadius() const override { return 1.0; }
+  double BaseRadius() const override { return 1.0; }
+
+ private:
+  Matrix6d m_;
+};
+
+// M = Q diag(sigma) Q^T with an orthogonal Q: its condition number is sigma_max / sigma_min.
+Matrix6d WithSingularValues(const Vector6d& sigma) {
+  Matrix6d a;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) a(i, j) = std::sin(1.0 + i * 7.0 + j * 3.0);
+  }
+  const Matrix6d q = Eigen::HouseholderQR<Matrix6d>(a).householderQ();
+  return q * sigma.asDiagonal() * q.transpose();
+}
+
+}  // namespace
+
+TEST_CASE("Forward kinematics: Newton solves a linear closure in one step", "[fk]") {
+  Vector6d sigma;
+  sigma << 3.0, 2.0, 1.5, 1.0, 0.5, 0.25;
+  const LinearMachine machine(WithSingularValues(sigma));
+  Vector6d x;
+  x << 0.1, -0.2, 0.3, 0.0, 0.0, 0.0;
+  const Eigen::VectorXd q = WithSingularValues(sigma) * x;
+  const ForwardKinematicsResult fk = SolveForwardKinematics(machine, q);
+  REQUIRE(fk.converged());
+  CHECK(fk.iterations == 1);
+  CHECK((fk.pose.position - x.head<3>()).norm() < 1e-14);
+}
+
+TEST_CASE("Forward kinematics: singular and nearly singular closure Jacobians", "[fk]") {
+  Vector6d x;
+  x << 0.1, -0.2, 0.3, 0.0, 0.0, 0.0;
+  Vector6d sigma;
+  SECTION("rank 5: singular") {
+    sigma << 3.0, 2.0, 1.5, 1.0, 0.5, 0.0;
+    const Matrix6d m = WithSingularValues(sigma);
+    const ForwardKinematicsResult fk = SolveForwardKinematics(LinearMachine(m), m * x);
+    CHECK(fk.status == ForwardKinematicsStatus::kSingular);
+  }
+  SECTION("condition 1e17: singular to the guard's 1e-14") {
+    sigma << 1.0, 1.0, 1.0, 1.0, 1.0, 1e-17;
+    const Matrix6d m = WithSingularValues(sigma);
+    const ForwardKinematicsResult fk = SolveForwardKinematics(LinearMachine(m), m * x);
+    CHECK(fk.status == ForwardKinematicsStatus::kSingular);
+  }
+  SECTION("condition 1e9: ill-conditioned but regular, solved") {
+    sigma << 1.0, 1.0, 1.0, 1.0, 1.0, 1e-9;
+    const Matrix6d m = WithSingularValues(sigma);
+    const ForwardKinematicsResult fk = SolveForwardKinematics(LinearMachine(m), m * x);
+    REQUIRE(fk.converged());
+    CHECK((fk.pose.position - x.head<3>()).norm() < 1e-6);
+  }
+}
+
+}  // namespace pkmcal
