@@ -1,8 +1,9 @@
 // Forward kinematics' Newton solver and its singularity guard, on a machine whose closure is
-// linear in the platform position: c = M [p; 0] - q, so J_c_pose = M (zero on rotation
-// only where M's right half is) and the solution is p = the first three of M^-1 q.
+// linear in the platform position and rotation vector: c = M [p; phi] - q. J_c_pose = M is
+// exact at phi = 0 (the solutions here) and the solution is [p; phi] = M^-1 q.
 #include "pkmcal/framework/forward_kinematics.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <catch2/catch.hpp>
 
@@ -18,8 +19,9 @@ class LinearMachine final : public Mechanism {
   int num_actuators() const override { return 6; }
   void EvaluateClosure(const Eigen::VectorXd& q, const Pose& pose, Vector6d* c,
                        const ClosureJacobians& jacobians) const override {
-    Vector6d x = Vector6d::Zero();
-    x.head<3>() = pose.position;
+    const Eigen::AngleAxisd turn(pose.rotation);
+    Vector6d x;
+    x << pose.position, turn.angle() * turn.axis();
     *c = m_ * x - q;
     if (jacobians.J_c_pose) *jacobians.J_c_pose = m_;
     if (jacobians.J_c_inputs) *jacobians.J_c_inputs = -Eigen::MatrixXd::Identity(6, 6);
@@ -79,10 +81,19 @@ TEST_CASE("Forward kinematics: singular and nearly singular closure Jacobians", 
     const ForwardKinematicsResult fk = SolveForwardKinematics(LinearMachine(m), m * x);
     CHECK(fk.status == ForwardKinematicsStatus::kSingular);
   }
+  SECTION("condition 1e13: beyond the cheap bound, regular to the exact estimate, solved") {
+    sigma << 1.0, 1.0, 1.0, 1.0, 1.0, 1e-13;
+    const Matrix6d m = WithSingularValues(sigma);
+    const ForwardKinematicsResult fk = SolveForwardKinematics(LinearMachine(m), m * x);
+    INFO(fk.Describe() << " " << fk.residual_norm);
+    REQUIRE(fk.converged());
+    CHECK(fk.residual_norm <= 1e-10);
+  }
   SECTION("condition 1e9: ill-conditioned but regular, solved") {
     sigma << 1.0, 1.0, 1.0, 1.0, 1.0, 1e-9;
     const Matrix6d m = WithSingularValues(sigma);
     const ForwardKinematicsResult fk = SolveForwardKinematics(LinearMachine(m), m * x);
+    INFO(fk.Describe() << " " << fk.residual_norm);
     REQUIRE(fk.converged());
     CHECK((fk.pose.position - x.head<3>()).norm() < 1e-6);
   }
