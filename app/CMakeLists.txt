@@ -15,6 +15,9 @@ add_executable(pkmcal
   run_meter.cpp
   plugins_command.cpp
   import_command.cpp
+  report_record.cpp
+  svg_writer.cpp
+  report_command.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader

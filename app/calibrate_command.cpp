@@ -16,6 +16,7 @@
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/framework/thread_pool.h"
+#include "report_record.h"
 #include "robust_options.h"
 
 namespace pkmcal::app {
@@ -179,6 +180,8 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
       json["rows_used"] = outcome.rows_used;
     }
     json["fit"] = FitJson(verdict, calibration.result, noise);
+    AddParametersAndResiduals(*model.mechanism, data, calibration_options, calibration.result,
+                              json);
     report = OutputJson(json, 2) + "\n";
   }
   WriteOutputs({{options.out, out.Format()}, {options.report, report}}, inputs);

@@ -102,3 +102,12 @@ struct ImportOptions {
 int RunImport(const ImportOptions& options);
 
 }  // namespace pkmcal::app
+
+namespace pkmcal::app {
+
+struct ReportOptions {
+  std::string report, model, html, before, after;  // before and after: both or neither
+};
+int RunReport(const MechanismRegistry& registry, const ReportOptions& options);
+
+}  // namespace pkmcal::app

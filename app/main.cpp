@@ -242,6 +242,19 @@ int main(int argc, char** argv) {
   import_cmd->add_option("--out", import.out, "Measurement file to write (CSV)")->required();
   import_cmd->callback([&] { run = [&](const auto&) { return app::RunImport(import); }; });
 
+  app::ReportOptions report;
+  CLI::App* report_cmd = app.add_subcommand(
+      "report",
+      "Write a self-contained HTML page of a calibration's tables and plots (docs/report.md)");
+  report_cmd->add_option("--report", report.report, "calibrate --report output (JSON)")->required();
+  report_cmd->add_option("--model", report.model, "The calibrated model file (JSON)")->required();
+  report_cmd->add_option("--html", report.html, "HTML page to write")->required();
+  report_cmd->add_option("--before", report.before,
+                         "validate --json --rows output of the nominal model (with --after)");
+  report_cmd->add_option("--after", report.after,
+                         "validate --json --rows output of the calibrated model (with --before)");
+  report_cmd->callback([&] { run = [&](const auto& r) { return app::RunReport(r, report); }; });
+
   // --- plugins: the `plugins` command and `--plugin PATH` ----------------------------------
   app::PluginsOptions plugins;
   CLI::App* plugins_cmd = app.add_subcommand(

@@ -53,6 +53,8 @@ add_executable(pkmcal_tests
   plugins/nlopt_optimizer_test.cpp
   app/run_meter_test.cpp
   ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
+  app/svg_writer_test.cpp
+  ${PROJECT_SOURCE_DIR}/app/svg_writer.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
@@ -87,6 +89,12 @@ add_test(NAME cli.gains.stewart
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stewart_gains_test.sh $<TARGET_FILE:pkmcal>
           ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
 set_tests_properties(cli.gains.stewart PROPERTIES LABELS "cli;gains")
+# `pkmcal report` (docs/report.md): the HTML page and what calibrate --report records for it.
+foreach(mechanism 3-PRS 3-RPS 6-UPS)
+  add_test(NAME cli.report.${mechanism}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_test.sh $<TARGET_FILE:pkmcal> ${mechanism})
+  set_tests_properties(cli.report.${mechanism} PROPERTIES LABELS cli)
+endforeach()
 # `pkmcal import` (docs/import-map.md) on the real example and on bad maps and values.
 add_test(NAME cli.robust
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/robust_test.sh $<TARGET_FILE:pkmcal>
