@@ -81,7 +81,9 @@ else fail "$MECH: the report records residuals per row and the parameters" \
 
 expect_ok "$MECH: report" -- "$P" report --report r.json --model cal.json --html out.html \
   --before v0.json --after v1.json
-if xmllint --noout out.html 2>xml.err; then pass "$MECH: the page is well-formed (xmllint)"
+if ! command -v xmllint >/dev/null; then
+  fail "$MECH: the page is well-formed (xmllint)" "xmllint (Debian: libxml2-utils) is not installed"
+elif xmllint --noout out.html 2>xml.err; then pass "$MECH: the page is well-formed (xmllint)"
 else fail "$MECH: the page is well-formed (xmllint)" "$(head -3 xml.err | tr '\n' '|')"; fi
 if py - "$PLANTED" <<'PYTHON'
 import re, sys
