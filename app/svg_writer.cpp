@@ -171,7 +171,12 @@ std::string Plot::Render() const {
   if (log_y_) {
     for (double k = std::ceil(y_span.lo); k <= std::floor(y_span.hi); k += 1.0)
       y_ticks.push_back(k);
-    if (y_ticks.size() < 2) y_ticks = NiceTicks(y_span.lo, y_span.hi, 4);
+    if (y_ticks.size() < 2) {  // less than a decade: nice values, at their logarithms
+      y_ticks.clear();
+      for (const double v : NiceTicks(std::pow(10.0, y_span.lo), std::pow(10.0, y_span.hi), 6)) {
+        if (v > 0.0) y_ticks.push_back(std::log10(v));
+      }
+    }
   } else {
     y_ticks = NiceTicks(y_span.lo, y_span.hi, 5);
   }

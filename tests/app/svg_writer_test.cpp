@@ -135,3 +135,15 @@ TEST_CASE("SVG: a log axis labels its decades and leaves out values <= 0") {
   REQUIRE(std::regex_search(out, m, std::regex("<polyline points=\"([^\"]*)\"")));
   CHECK(Count(m[1].str(), ",") == 2);
 }
+
+TEST_CASE("SVG: a log axis spanning less than a decade labels nice values") {
+  svg::Plot plot("t", "x", "y");
+  plot.SetLogY(true);
+  plot.Polyline({{0, 2.1e-5}, {1, 2.9e-5}}, "black", "");
+  const std::string out = plot.Render();
+  // The padded span is 10^[log10(2.1e-5) - 0.007, log10(2.9e-5) + 0.007] = [2.066e-5,
+  // 2.946e-5]; six steps of 1.47e-6 round up to 2e-6.
+  for (const char* label : {">2.2e-05<", ">2.4e-05<", ">2.6e-05<", ">2.8e-05<"}) {
+    CHECK(out.find(label) != std::string::npos);
+  }
+}
