@@ -6,6 +6,7 @@
 
 #include "json_numbers.h"
 #include "pkmcal/framework/calibration_plan.h"
+#include "pkmcal/framework/error.h"
 #include "pkmcal/framework/robust_calibration.h"
 
 namespace pkmcal::app {
@@ -15,7 +16,13 @@ void AddParametersAndResiduals(const Mechanism& start,
                                const CalibrationOptions& options, const CalibrationResult& result,
                                nlohmann::json& report) {
   const std::unique_ptr<CalibrationPlan> plan = start.MakeCalibrationPlan(data, options);
-  const std::unique_ptr<ParameterStore> nominal_store = start.Parameters();
+  // The start's own store, where the mechanism exposes one (a plugin's may not: Error).
+  std::unique_ptr<ParameterStore> nominal_store;
+  try {
+    nominal_store = start.Parameters();
+  } catch (const Error&) {
+    nominal_store = nullptr;
+  }
   // Every block some sub-problem identified, in the order first met; its standard deviations
   // from the last sub-problem that identified it (a later stage refines an earlier one's).
   std::vector<std::string> order;
