@@ -10,6 +10,7 @@ packages=(
   g++ cmake ninja-build pkg-config python3
   libeigen3-dev libnlopt-cxx-dev libboost-graph-dev libfmt-dev
   catch2 libcli11-dev nlohmann-json3-dev
+  libxml2-utils  # xmllint: the tests check that `pkmcal report` pages are well-formed
 )
 for group in "$@"; do
   case $group in
