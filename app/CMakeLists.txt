@@ -15,6 +15,7 @@ add_executable(pkmcal
   run_meter.cpp
   plugins_command.cpp
   import_command.cpp
+  predict_command.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader

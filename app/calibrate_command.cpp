@@ -48,7 +48,14 @@ nlohmann::json ReportJson(const std::string& mechanism, const std::string& optim
     }
     stages.push_back({{"name", stage.name}, {"limbs", limbs}});
   }
-  return {{"mechanism", mechanism}, {"optimizer", optimizer}, {"stages", stages}};
+  nlohmann::json matrix = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < result.covariance.matrix.rows(); ++i) {
+    matrix.push_back(FiniteJsonArray(result.covariance.matrix.row(i).transpose()));
+  }
+  return {{"mechanism", mechanism},
+          {"optimizer", optimizer},
+          {"stages", stages},
+          {"covariance", {{"parameters", result.covariance.parameters}, {"matrix", matrix}}}};
 }
 
 }  // namespace

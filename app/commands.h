@@ -29,6 +29,13 @@ struct InverseOptions {
 };
 int RunInverse(const MechanismRegistry& registry, const InverseOptions& options);
 
+struct PredictOptions {
+  std::string model, report, data;
+  bool json = false;
+  bool rows = false;  // with json: the per-row sigmas
+};
+int RunPredict(const MechanismRegistry& registry, const PredictOptions& options);
+
 }  // namespace pkmcal::app
 
 namespace pkmcal::app {

@@ -85,6 +85,17 @@ int main(int argc, char** argv) {
   validate_cmd->callback(
       [&] { run = [&](const auto& r) { return app::RunValidate(r, validate); }; });
 
+  app::PredictOptions predict;
+  CLI::App* predict_cmd = app.add_subcommand(
+      "predict", "Predicted pose error of a calibrated model at given inputs (its covariance)");
+  predict_cmd->add_option("--model", predict.model, "Calibrated model file (JSON)")->required();
+  predict_cmd->add_option("--report", predict.report, "Its calibrate --report (JSON)")->required();
+  predict_cmd->add_option("--data", predict.data, "Inputs or measurement file (CSV)")->required();
+  predict_cmd->add_flag("--json", predict.json, "One JSON object on stdout");
+  predict_cmd->add_flag("--rows", predict.rows, "With --json: the sigmas of every row")
+      ->needs("--json");
+  predict_cmd->callback([&] { run = [&](const auto& r) { return app::RunPredict(r, predict); }; });
+
   app::ForwardOptions forward;
   CLI::App* fk_cmd = app.add_subcommand("fk", "Forward kinematics: the pose at given inputs");
   fk_cmd->add_option("--model", forward.model, "Model file (JSON)")->required();

@@ -25,6 +25,8 @@ add_library(pkmcal_framework
   src/optimizer_registry.cpp
   src/identification_analysis.cpp
   src/calibration_plan.cpp
+  src/parameter_covariance.cpp
+  src/pose_uncertainty.cpp
   src/block_choices.cpp
   src/fit_record.cpp
   src/fit_verdict.cpp

@@ -63,6 +63,18 @@ target_link_libraries(pkmcal_tests PRIVATE
   fmt::fmt pkmcal_warnings)
 catch_discover_tests(pkmcal_tests)
 
+# The predicted pose error against a Monte Carlo with known truth (docs/uncertainty.md): its
+# own executable, so it runs in parallel with the rest and builds alone.
+add_executable(pkmcal_uncertainty_tests mechanisms/pose_uncertainty_test.cpp
+  framework/parameter_covariance_test.cpp
+  support/test_machines.cpp)
+target_include_directories(pkmcal_uncertainty_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(pkmcal_uncertainty_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
+target_link_libraries(pkmcal_uncertainty_tests PRIVATE
+  pkmcal_catch_main pkmcal::framework pkmcal::mechanism_prs3 pkmcal::mechanism_rps3
+  pkmcal::mechanisms fmt::fmt pkmcal_warnings)
+catch_discover_tests(pkmcal_uncertainty_tests)
+
 # The command line against the contract, on the project's example data: one entry per section
 # of cli_test.sh, so they run in parallel (each in its own temporary folder).
 foreach(section csv model usage kinematics calibrate simulate bench)

@@ -201,6 +201,7 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
   result.parameters = CopyStore(plan.initial());
   std::set<std::string> matched;    // the fix and prior patterns that named a block
   std::set<std::string> estimated;  // blocks the stages run so far produced
+  CovarianceTracker covariance;
   const std::vector<int> order = plan.Order();
   for (const int stage_index : order) {
     const Stage& stage = plan.stages()[stage_index];
@@ -299,12 +300,14 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
             summary.iterations, summary.final_rms(), row));
       }
     }
+    covariance.AddStage(stage, *result.parameters, parts);
     for (SubProblem& part : parts) part.write_back(*part.blocks, *result.parameters);
     RestoreFixed(options.choices, plan.initial(), *result.parameters);
     estimated.insert(stage.produces.begin(), stage.produces.end());
     result.stages.push_back(std::move(report));
   }
   CheckChoicesMatched(options.choices, plan.initial().Names(), matched);
+  result.covariance = covariance.Result();
   return result;
 }
 

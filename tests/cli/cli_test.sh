@@ -684,6 +684,36 @@ assert names == ['limb-planes', 'planar-linkages'], names" -- cat "$WORK/seed-re
 expect_json "calibrate --seed-only: the model records the plan that ran" "
 c = j['calibration']
 assert c['plan'] == 'seed-only' and c['refine'] == 'no', c" -- cat "$WORK/seed.json"
+# The covariance and predict (docs/uncertainty.md).
+expect_json "calibrate --report: a covariance over the plan's blocks, symmetric, positive diagonal" "
+c = j['covariance']
+n = len(c['parameters'])
+assert n >= 30 and 'limb1.n[1]' in c['parameters'] and 'limb3.l[1]' in c['parameters'], c['parameters']
+assert len(c['matrix']) == n and all(len(r) == n for r in c['matrix'])
+for i in range(n):
+    assert c['matrix'][i][i] > 0, c['parameters'][i]
+    for k in range(n):
+        near(c['matrix'][i][k], c['matrix'][k][i], 1e-12 * c['matrix'][i][i] + 1e-30, 'symmetry')" -- cat "$REPORT"
+expect_json "predict: the calibrated model's predicted error at validate.csv's inputs, per row too" "
+assert j['poses'] == $(data_rows "$DATA/validate.csv") - 1, j['poses']  # data_rows counts the header
+p = j['position_sigma_m']
+assert 0 < p['mean'] <= p['rms'] <= p['max'] < 1e-4, p
+o = j['orientation_sigma_rad']
+assert 0 < o['mean'] <= o['rms'] <= o['max'] < 1e-3, o
+rows = j['rows']
+assert len(rows) == j['poses'] and all(r['position_sigma_m'] > 0 for r in rows)
+import math
+near(math.sqrt(sum(r['position_sigma_m'] ** 2 for r in rows) / len(rows)), p['rms'], 1e-9 * p['rms'], 'rms of the rows')" \
+  -- "$PKMCAL" predict --model "$CAL" --report "$REPORT" --data "$DATA/validate.csv" --json --rows
+python3 -S -c "import json; j = json.load(open('$REPORT')); del j['covariance']; json.dump(j, open('$WORK/nocov.json', 'w'))"
+expect_fail 1 "predict: a report without a covariance is refused" "nocov.json" "no covariance" -- \
+  "$PKMCAL" predict --model "$CAL" --report "$WORK/nocov.json" --data "$DATA/validate.csv"
+python3 -S -c "import json; j = json.load(open('$REPORT')); j['covariance']['parameters'][0] = 'limb9.n[1]'; json.dump(j, open('$WORK/badnames.json', 'w'))"
+expect_fail 1 "predict: covariance names the model does not have are refused" "badnames.json" "limb9.n\\[1\\]" -- \
+  "$PKMCAL" predict --model "$CAL" --report "$WORK/badnames.json" --data "$DATA/validate.csv"
+printf 'id,q1,q2\nr1,0,0\n' >"$WORK/two-q.csv"
+expect_fail 1 "predict: an inputs file with the wrong actuator count is refused" "two-q.csv" -- \
+  "$PKMCAL" predict --model "$CAL" --report "$REPORT" --data "$WORK/two-q.csv"
 local optimizer
 for optimizer in levenberg-marquardt nlopt:LD_SLSQP; do
   expect_ok "calibrate --optimizer $optimizer" -- \

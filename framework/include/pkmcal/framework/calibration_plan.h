@@ -18,6 +18,7 @@
 #include "pkmcal/framework/measurement.h"
 #include "pkmcal/framework/optimizer.h"
 #include "pkmcal/framework/parameter_block.h"
+#include "pkmcal/framework/parameter_covariance.h"
 
 namespace pkmcal {
 
@@ -108,6 +109,8 @@ struct StageReport {
 struct CalibrationResult {
   std::unique_ptr<ParameterStore> parameters;
   std::vector<StageReport> stages;
+  /// The joint covariance of every identified parameter (parameter_covariance.h).
+  ParameterCovariance covariance;
 };
 
 class ThreadPool;
