@@ -97,6 +97,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   // would start from whatever it left), unless the user keeps such a model.
   run_options.stop_unconverged = !options.keep_unconverged;
   run_options.choices = choices;
+  run_options.covariance = !options.report.empty();  // the report's covariance
   std::unique_ptr<ThreadPool> pool;
   if (options.threads > 1) {
     pool = std::make_unique<ThreadPool>(options.threads - 1);  // the caller works too

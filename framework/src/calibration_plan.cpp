@@ -300,14 +300,14 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
             summary.iterations, summary.final_rms(), row));
       }
     }
-    covariance.AddStage(stage, *result.parameters, parts);
+    if (options.covariance) covariance.AddStage(stage, *result.parameters, parts);
     for (SubProblem& part : parts) part.write_back(*part.blocks, *result.parameters);
     RestoreFixed(options.choices, plan.initial(), *result.parameters);
     estimated.insert(stage.produces.begin(), stage.produces.end());
     result.stages.push_back(std::move(report));
   }
   CheckChoicesMatched(options.choices, plan.initial().Names(), matched);
-  result.covariance = covariance.Result();
+  if (options.covariance) result.covariance = covariance.Result();
   return result;
 }
 

@@ -104,7 +104,10 @@ TEST_CASE("Plan covariance: a two-stage linear plan against its closed form", "[
                      }
                      return parts;
                    }});
-    const CalibrationResult result = RunPlan(plan, GaussNewtonOptimizer());
+    PlanRunOptions run_options;
+    run_options.covariance = true;
+    const CalibrationResult result = RunPlan(plan, GaussNewtonOptimizer(), run_options);
+    REQUIRE(RunPlan(plan, GaussNewtonOptimizer()).covariance.empty());  // only on request
     const ParameterCovariance& c = result.covariance;
     REQUIRE(c.parameters == std::vector<std::string>{"a[1]", "b[1]"});
     const double var_a = SampleVariance(y) / m;

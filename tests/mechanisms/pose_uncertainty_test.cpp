@@ -47,13 +47,16 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
       CoincidentReflectorLayout(truth.PlatformRadius(), truth.BaseRadius());
   CalibrationOptions options;
   options.refine = refine;
+  PlanRunOptions run_options;
+  run_options.covariance = true;
   double predicted_p = 0, actual_p = 0, predicted_o = 0, actual_o = 0;
   int count = 0;
   for (int draw = 1; draw <= draws; ++draw) {
     RandomStream random(static_cast<std::uint64_t>(1000 + draw));
     auto data = std::make_shared<MeasurementSet>(
         SimulateMeasurements(truth, identify, layout, noise, random).data);
-    const Calibration calibration = Calibrate(nominal, data, GaussNewtonOptimizer(), options);
+    const Calibration calibration =
+        Calibrate(nominal, data, GaussNewtonOptimizer(), options, run_options);
     const ParameterCovariance& covariance = calibration.result.covariance;
     REQUIRE_FALSE(covariance.empty());
     const std::vector<PoseSigma> sigmas =

@@ -109,7 +109,8 @@ struct StageReport {
 struct CalibrationResult {
   std::unique_ptr<ParameterStore> parameters;
   std::vector<StageReport> stages;
-  /// The joint covariance of every identified parameter (parameter_covariance.h).
+  /// The joint covariance of every identified parameter (parameter_covariance.h), with
+  /// PlanRunOptions::covariance (empty otherwise).
   ParameterCovariance covariance;
 };
 
@@ -139,6 +140,10 @@ struct PlanRunOptions {
   /// A robust loss on each sub-problem's row blocks (LeastSquaresProblem::SetRowLoss over the
   /// rows of `data`), by stage name and limb; unset, or a null loss, leaves plain squares.
   std::function<std::shared_ptr<const RobustLoss>(const std::string& stage, int limb)> loss;
+  /// Record CalibrationResult::covariance (parameter_covariance.h). It rebuilds each stage
+  /// twice per inherited tangent coordinate: several times the cost of the solve itself, so
+  /// only runs that report it (`calibrate --report`) ask for it.
+  bool covariance = false;
   /// Blocks to keep at their start and priors (block_choices.h), applied to each sub-problem
   /// after its stage builds it. A sub-problem left with nothing free is not solved. A pattern
   /// that matches no block of the plan is an Error naming it.
