@@ -18,6 +18,8 @@ add_executable(pkmcal
   report_record.cpp
   svg_writer.cpp
   report_command.cpp
+  predict_command.cpp
+  report_covariance.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader

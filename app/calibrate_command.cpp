@@ -49,7 +49,14 @@ nlohmann::json ReportJson(const std::string& mechanism, const std::string& optim
     }
     stages.push_back({{"name", stage.name}, {"limbs", limbs}});
   }
-  return {{"mechanism", mechanism}, {"optimizer", optimizer}, {"stages", stages}};
+  nlohmann::json matrix = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < result.covariance.matrix.rows(); ++i) {
+    matrix.push_back(FiniteJsonArray(result.covariance.matrix.row(i).transpose()));
+  }
+  return {{"mechanism", mechanism},
+          {"optimizer", optimizer},
+          {"stages", stages},
+          {"covariance", {{"parameters", result.covariance.parameters}, {"matrix", matrix}}}};
 }
 
 }  // namespace
@@ -91,6 +98,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   // would start from whatever it left), unless the user keeps such a model.
   run_options.stop_unconverged = !options.keep_unconverged;
   run_options.choices = choices;
+  run_options.covariance = !options.report.empty();  // the report's covariance
   std::unique_ptr<ThreadPool> pool;
   if (options.threads > 1) {
     pool = std::make_unique<ThreadPool>(options.threads - 1);  // the caller works too

@@ -11,6 +11,8 @@
 #include "commands.h"
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/pose_uncertainty.h"
+#include "report_covariance.h"
 #include "report_html.h"
 #include "svg_writer.h"
 
@@ -269,9 +271,20 @@ std::string BeforeAfterSection(const nlohmann::json& before, const nlohmann::jso
 
 namespace pkmcal::app {
 
-PositionSigmaAt PositionSigmaFromCovariance(const Mechanism& /*model*/,
-                                            const nlohmann::json& /*report*/) {
-  return {};  // not connected yet: see report_html.h
+PositionSigmaAt PositionSigmaFromCovariance(const Mechanism& model, const nlohmann::json& report) {
+  // The report's own file was read and checked before; a malformed covariance draws no map.
+  ParameterCovariance covariance;
+  try {
+    covariance = CovarianceFromReport(report, "report", model.name());
+    PredictPoseSigmas(model, covariance, {});  // the names must be the model's plan's
+  } catch (const Error&) {
+    return {};
+  }
+  return [&model, covariance](const Eigen::VectorXd& inputs) -> std::optional<double> {
+    const std::vector<PoseSigma> sigma = PredictPoseSigmas(model, covariance, {inputs});
+    if (sigma.empty() || !sigma.front().converged) return std::nullopt;
+    return sigma.front().position_m;
+  };
 }
 
 std::string PredictedErrorMapSvg(const Mechanism& model, double range,
@@ -322,9 +335,7 @@ std::string ReportHtml(const ReportPage& page) {
       out += "<p>Position error predicted from the parameter covariance over q1 and q2.</p>\n";
       out += Inline(PredictedErrorMapSvg(*page.model, page.input_range, sigma_at));
     } else {
-      out +=
-          "<p>The report has a covariance, but this pkmcal does not propagate it into a map "
-          "yet.</p>\n";
+      out += "<p>The report's covariance does not name this model's parameters: no map.</p>\n";
     }
   }
   return out + "</body>\n</html>\n";

@@ -28,10 +28,9 @@ std::string ReportHtml(const ReportPage& page);
 /// The predicted position error (m) at an input vector, or nothing where it is unknown.
 using PositionSigmaAt = std::function<std::optional<double>(const Eigen::VectorXd& inputs)>;
 
-/// THE HOOK for the predicted-error map: the position sigma of `model`'s forward kinematics
-/// propagated from `report`'s `covariance`. Not connected yet: returns an empty function, and
-/// the page then says the map is not available. (To connect: return a callback evaluating
-/// predict's propagation at the inputs.)
+/// The position sigma of `model`'s forward kinematics propagated from `report`'s `covariance`
+/// (predict's propagation, pose_uncertainty.h), or an empty function where the report's
+/// covariance is malformed or does not name `model`'s parameters (the page then says so).
 PositionSigmaAt PositionSigmaFromCovariance(const Mechanism& model, const nlohmann::json& report);
 
 /// The map's SVG: `sigma_at` on a `levels` x `levels` grid of q1 and q2 over [-range, range]

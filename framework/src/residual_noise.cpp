@@ -11,7 +11,7 @@
 namespace pkmcal {
 namespace {
 
-constexpr double kStep = 1e-6;  // m or rad: central differences, error O(h^2)
+constexpr double kPoseNoiseStep = 1e-6;  // m or rad: central differences, error O(h^2)
 
 Pose PoseOfPoints(const ReflectorPoints& points) {
   std::string why;
@@ -76,11 +76,11 @@ PoseCovariance MeasuredPoseCovariance(const Measurement& row, MeasurementForm fo
   Eigen::Matrix<double, 6, 18> J;
   for (int k = 0; k < 18; ++k) {
     ReflectorPoints plus = *row.points, minus = *row.points;
-    Coordinate(plus, k)[k % 3] += kStep;
-    Coordinate(minus, k)[k % 3] -= kStep;
+    Coordinate(plus, k)[k % 3] += kPoseNoiseStep;
+    Coordinate(minus, k)[k % 3] -= kPoseNoiseStep;
     J.col(k) =
         (PoseDifference(centre, PoseOfPoints(plus)) - PoseDifference(centre, PoseOfPoints(minus))) /
-        (2.0 * kStep);
+        (2.0 * kPoseNoiseStep);
   }
   return noise.sigma * noise.sigma * J * J.transpose();
 }
@@ -102,7 +102,7 @@ void ExpectResidualVariances(const Mechanism& start, const MeasurementSet& data,
     for (int side = 0; side < 2; ++side) {
       auto moved = std::make_shared<MeasurementSet>(data);
       Vector6d delta = Vector6d::Zero();
-      delta[j] = side == 0 ? kStep : -kStep;
+      delta[j] = side == 0 ? kPoseNoiseStep : -kPoseNoiseStep;
       for (Measurement& row : moved->rows) row.pose = RetractPose(row.pose, delta);
       sides[side] = StageResiduals(*start.MakeCalibrationPlan(moved, options), result, &values);
     }
@@ -113,7 +113,7 @@ void ExpectResidualVariances(const Mechanism& start, const MeasurementSet& data,
           derivative[s][k] = Eigen::MatrixXd::Zero(sides[0][s][k].size(), 6);
         }
         if (sides[0][s][k].size() == sides[1][s][k].size()) {
-          derivative[s][k].col(j) = (sides[0][s][k] - sides[1][s][k]) / (2.0 * kStep);
+          derivative[s][k].col(j) = (sides[0][s][k] - sides[1][s][k]) / (2.0 * kPoseNoiseStep);
         }
       }
     }

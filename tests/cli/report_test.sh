@@ -98,6 +98,8 @@ for section in ("Stages", "Residuals per row and limb", "Convergence",
 assert page.count("<svg") >= 6, page.count("<svg")
 assert 'class="marked"' in page, "no marked outlier"
 assert 'class="error-bar"' in page, "no error bars"
+# The report has a covariance: the predicted-error map (predict's propagation on a q1 x q2 grid).
+assert "Position error predicted from the parameter covariance" in page, "no predicted-error map"
 planted_id = sys.argv[1].split(":")[0]
 assert f"<td>{planted_id}</td>" in page, "the outlier table does not name the planted row"
 PYTHON
