@@ -84,7 +84,7 @@ include(CMakePackageConfigHelpers)
 set(PKMCAL_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/pkmcal)
 set(PKMCAL_EXPORTED_LIBRARIES
   pkmcal_framework pkmcal_constraints pkmcal_mechanism_prs3 pkmcal_mechanism_rps3
-  pkmcal_mechanism_ups6 pkmcal_mechanisms pkmcal_plugin_loader)
+  pkmcal_mechanism_ups6 pkmcal_mechanism_limbs pkmcal_mechanisms pkmcal_plugin_loader)
 # Static libraries that plugins (shared libraries) link: position-independent code.
 set_target_properties(${PKMCAL_EXPORTED_LIBRARIES} pkmcal_nlopt PROPERTIES
   POSITION_INDEPENDENT_CODE ON)
@@ -93,6 +93,7 @@ set_target_properties(pkmcal_constraints PROPERTIES EXPORT_NAME constraints)
 set_target_properties(pkmcal_mechanism_prs3 PROPERTIES EXPORT_NAME mechanism_prs3)
 set_target_properties(pkmcal_mechanism_rps3 PROPERTIES EXPORT_NAME mechanism_rps3)
 set_target_properties(pkmcal_mechanism_ups6 PROPERTIES EXPORT_NAME mechanism_ups6)
+set_target_properties(pkmcal_mechanism_limbs PROPERTIES EXPORT_NAME mechanism_limbs)
 set_target_properties(pkmcal_mechanisms PROPERTIES EXPORT_NAME mechanisms)
 set_target_properties(pkmcal_plugin_loader PROPERTIES EXPORT_NAME plugin_loader)
 set_target_properties(pkmcal_nlopt PROPERTIES EXPORT_NAME nlopt)
@@ -106,6 +107,8 @@ install(TARGETS pkmcal_nlopt EXPORT pkmcalNloptTargets
 # Public headers under include/pkmcal/<area>/.
 foreach(headers framework/include constraints/include mechanisms/include
                 mechanisms/prs3/include mechanisms/rps3/include mechanisms/ups6/include
+                mechanisms/limbs/include mechanisms/linear_delta/include
+                mechanisms/rotary_delta/include
                 plugins/loader/include plugins/nlopt/include)
   install(DIRECTORY ${headers}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
     FILES_MATCHING PATTERN "*.h")

@@ -41,6 +41,24 @@ target_link_libraries(pkmcal_mechanism_ups6
   PUBLIC pkmcal::framework pkmcal::constraints
   PRIVATE fmt::fmt pkmcal_warnings)
 
+# Mechanisms declared by their limbs (a sphere whose centre moves with the input), and the two
+# deltas declared so.
+add_library(pkmcal_mechanism_limbs
+  limbs/src/sphere_limbs.cpp
+  limbs/src/sphere_limbs_plan.cpp
+  linear_delta/src/linear_delta.cpp
+  rotary_delta/src/rotary_delta.cpp
+)
+add_library(pkmcal::mechanism_limbs ALIAS pkmcal_mechanism_limbs)
+target_include_directories(pkmcal_mechanism_limbs PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/limbs/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/linear_delta/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/rotary_delta/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(pkmcal_mechanism_limbs
+  PUBLIC pkmcal::framework pkmcal::constraints
+  PRIVATE fmt::fmt pkmcal_warnings)
+
 # Registers every built-in mechanism with a registry (explicitly: no static initialisers).
 add_library(pkmcal_mechanisms src/builtin_mechanisms.cpp)
 add_library(pkmcal::mechanisms ALIAS pkmcal_mechanisms)
@@ -50,7 +68,9 @@ target_include_directories(pkmcal_mechanisms PUBLIC
 target_link_libraries(pkmcal_mechanisms
   PUBLIC pkmcal::framework
   PUBLIC pkmcal::mechanism_prs3 pkmcal::mechanism_rps3 pkmcal::mechanism_ups6
+  pkmcal::mechanism_limbs
   PRIVATE pkmcal_warnings)
-foreach(target pkmcal_mechanism_prs3 pkmcal_mechanism_rps3 pkmcal_mechanism_ups6 pkmcal_mechanisms)
+foreach(target pkmcal_mechanism_prs3 pkmcal_mechanism_rps3 pkmcal_mechanism_ups6 pkmcal_mechanism_limbs
+    pkmcal_mechanisms)
   pkmcal_reuse_precompiled_headers(${target})
 endforeach()

@@ -49,6 +49,7 @@ add_executable(pkmcal_tests
   mechanisms/fk_assembly_mode_test.cpp
   mechanisms/rps3_test.cpp
   mechanisms/ups6_test.cpp
+  mechanisms/delta_test.cpp
   mechanisms/robust_calibration_test.cpp
   plugins/nlopt_optimizer_test.cpp
   app/run_meter_test.cpp
@@ -138,7 +139,7 @@ endforeach()
 # The user's workflow on every registered mechanism, the 6-PUS plugin included: init,
 # simulate, calibrate on half the rows, validate on the other half against the noise floor.
 # One entry per mechanism; plugins.workflow.list fails if `plugins --json` lists another set.
-set(pkmcal_workflow_mechanisms 3-PRS 3-RPS 6-UPS 6-PUS)
+set(pkmcal_workflow_mechanisms 3-PRS 3-RPS 6-UPS 6-PUS linear-delta rotary-delta)
 foreach(mechanism ${pkmcal_workflow_mechanisms})
   add_test(NAME plugins.workflow.${mechanism}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/mechanism_workflow_test.sh

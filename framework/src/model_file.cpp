@@ -28,6 +28,9 @@ void ModelWriter::Set(std::string_view key, double value) {
 void ModelWriter::Set(std::string_view key, const Eigen::Vector3d& value) {
   impl_->object[std::string(key)] = {value.x(), value.y(), value.z()};
 }
+void ModelWriter::Set(std::string_view key, const Eigen::Vector4d& value) {
+  impl_->object[std::string(key)] = {value[0], value[1], value[2], value[3]};
+}
 void ModelWriter::Set(std::string_view key, std::string_view value) {
   impl_->object[std::string(key)] = std::string(value);
 }

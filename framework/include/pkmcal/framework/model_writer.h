@@ -19,6 +19,8 @@ class ModelWriter {
 
   void Set(std::string_view key, double value);
   void Set(std::string_view key, const Eigen::Vector3d& value);
+  /// Four numbers in order (a quaternion w, x, y, z).
+  void Set(std::string_view key, const Eigen::Vector4d& value);
   void Set(std::string_view key, std::string_view value);
   /// Sets key to the object `child` holds (moved in).
   void Set(std::string_view key, ModelWriter&& child);
