@@ -24,7 +24,9 @@ struct ForwardOptions {
 int RunForward(const MechanismRegistry& registry, const ForwardOptions& options);
 
 struct InverseOptions {
-  std::string model, pose, abz;  // exactly one of pose ("x,y,z,qw,qx,qy,qz") and abz
+  // exactly one of pose ("x,y,z,qw,qx,qy,qz"), abz and independent (the mechanism's
+  // independent coordinates, in the order of Mechanism::IndependentCoordinates)
+  std::string model, pose, abz, independent;
   bool json = false;
 };
 int RunInverse(const MechanismRegistry& registry, const InverseOptions& options);

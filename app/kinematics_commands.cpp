@@ -60,7 +60,10 @@ int RunInverse(const MechanismRegistry& registry, const InverseOptions& options)
   const std::vector<std::string> names = mechanism.IndependentCoordinates();
   Eigen::VectorXd independent;
   std::optional<Pose> given;
-  if (!options.abz.empty()) {
+  if (!options.independent.empty()) {
+    independent =
+        ParseNumberList(options.independent, "--independent", static_cast<int>(names.size()));
+  } else if (!options.abz.empty()) {
     if (names != std::vector<std::string>{"alpha", "beta", "z"}) {
       throw UsageError(
           fmt::format("--abz: the {} does not take alpha, beta, z as its "
@@ -81,6 +84,16 @@ int RunInverse(const MechanismRegistry& registry, const InverseOptions& options)
   std::string why;
   const std::optional<Pose> pose = mechanism.CompletePose(independent, &why);
   if (!pose) throw Error(fmt::format("the pose is not reachable: {}", why));
+  if (given && names == std::vector<std::string>{"x", "y", "z"}) {
+    // A platform that only translates: its orientation is the mechanism's.
+    const double turn = RotationAngleBetween(given->rotation, pose->rotation);
+    if (!(turn <= kReachTolerance)) {
+      throw Error(fmt::format(
+          "the pose is not reachable by the {}: its platform never turns, and the pose's "
+          "orientation is {:.3g} rad from the platform's (tolerance {:g} rad)",
+          mechanism.name(), turn, kReachTolerance));
+    }
+  }
   if (given) {
     // The given pose must agree with the parasitic motion the mechanism imposes.
     const Eigen::Vector3d dp = given->position - pose->position;

@@ -99,11 +99,15 @@ int main(int argc, char** argv) {
       ik_cmd->add_option("--pose", inverse.pose, "Pose x,y,z,qw,qx,qy,qz (m, unit quaternion)");
   CLI::Option* abz_opt = ik_cmd->add_option("--abz", inverse.abz,
                                             "Independent coordinates alpha,beta,z (rad, rad, m)");
+  CLI::Option* independent_opt = ik_cmd->add_option(
+      "--independent", inverse.independent,
+      "The mechanism's independent coordinates v1,v2,... in the order `plugins --json` lists");
   pose_opt->excludes(abz_opt);
+  independent_opt->excludes(pose_opt)->excludes(abz_opt);
   ik_cmd->add_flag("--json", inverse.json, "JSON output");
   ik_cmd->callback([&] {
-    if (inverse.pose.empty() && inverse.abz.empty()) {
-      throw CLI::RequiredError("one of --pose and --abz");
+    if (inverse.pose.empty() && inverse.abz.empty() && inverse.independent.empty()) {
+      throw CLI::RequiredError("one of --pose, --abz and --independent");
     }
     run = [&](const auto& r) { return app::RunInverse(r, inverse); };
   });

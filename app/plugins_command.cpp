@@ -5,8 +5,26 @@
 #include <nlohmann/json.hpp>
 
 #include "command_support.h"
+#include "pkmcal/framework/model_file.h"
 
 namespace pkmcal::app {
+namespace {
+
+// The independent coordinates of the type's default machine (its `init` model); a type
+// whose default cannot be built says the 6-DOF coordinates' names.
+std::vector<std::string> IndependentCoordinatesOf(const MechanismRegistry& mechanisms,
+                                                  const MechanismType& type) {
+  try {
+    ModelWriter nominal;
+    type.write_default_nominal(nominal);
+    const ModelFile model = ModelFile::Create(type.name, std::move(nominal));
+    return CreateMechanism(mechanisms, model)->IndependentCoordinates();
+  } catch (const std::exception&) {
+    return {"x", "y", "z", "alpha", "beta", "gamma"};
+  }
+}
+
+}  // namespace
 
 int RunPlugins(const MechanismRegistry& mechanisms, const OptimizerRegistry& optimizers,
                const PluginsOptions& options) {
@@ -18,6 +36,7 @@ int RunPlugins(const MechanismRegistry& mechanisms, const OptimizerRegistry& opt
     for (const MechanismType* type : types) {
       nlohmann::json entry = {
           {"name", type->name}, {"actuators", type->num_actuators}, {"source", type->source}};
+      entry["independent_coordinates"] = IndependentCoordinatesOf(mechanisms, *type);
       if (type->topology) {
         entry["degrees_of_freedom"] = type->topology->degrees_of_freedom();
         entry["topology"] = type->topology->Summary();
