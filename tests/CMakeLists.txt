@@ -88,6 +88,10 @@ add_test(NAME cli.gains.stewart
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stewart_gains_test.sh $<TARGET_FILE:pkmcal>
           ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
 set_tests_properties(cli.gains.stewart PROPERTIES LABELS "cli;gains")
+# ik --independent, plugins --json independent_coordinates (the deltas).
+add_test(NAME cli.independent
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/independent_test.sh $<TARGET_FILE:pkmcal>)
+set_tests_properties(cli.independent PROPERTIES LABELS cli)
 # `pkmcal import` (docs/import-map.md) on the real example and on bad maps and values.
 add_test(NAME cli.robust
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/robust_test.sh $<TARGET_FILE:pkmcal>
