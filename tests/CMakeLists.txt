@@ -79,7 +79,7 @@ add_test(NAME cli.held_out
           ${PROJECT_SOURCE_DIR}/examples/data)
 set_tests_properties(cli.held_out PROPERTIES LABELS cli)
 # Actuator gains (docs/gains.md): simulate --perturb-gains, calibrate --gains, per mechanism.
-foreach(mechanism 3-PRS 3-RPS 6-UPS)
+foreach(mechanism 3-PRS 3-RPS 6-UPS linear-delta rotary-delta)
   add_test(NAME cli.gains.${mechanism}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gains_test.sh $<TARGET_FILE:pkmcal> ${mechanism})
   set_tests_properties(cli.gains.${mechanism} PROPERTIES LABELS "cli;gains")

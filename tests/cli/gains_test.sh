@@ -18,6 +18,11 @@ case $MECH in
   6-UPS | 6-PUS) GRID=3 CHAIN=leg N=6 ;;
   *) GRID=6 CHAIN=limb N=3 ;;
 esac
+# A symmetric design parameter of the mechanism's nominal block.
+case $MECH in
+  linear-delta) SYMMETRIC=rail_radius ;;
+  *) SYMMETRIC=base_radius ;;
+esac
 
 run "$P" init "$MECH" "${PLUGIN[@]}" --out m.json
 if [ "$STATUS" -eq 0 ]; then pass "$MECH: init"; else fail "$MECH: init" "$(stderr_text)"; fi
@@ -135,12 +140,12 @@ expect_fail 1 "$MECH: --gains refuses an actuator that never moves" "actuator 1"
 # An explicit nominal geometry (the built-in mechanisms): the truth's limbs as the nominal
 # (gains included) is the truth; with a symmetric parameter as well it is refused, naming the key.
 if [ ${#PLUGIN[@]} -eq 0 ]; then
-py - truth.json <<'PYTHON'
+py - truth.json "$SYMMETRIC" <<'PYTHON'
 import json, sys
 t = json.load(open(sys.argv[1]))
 explicit = {"mechanism": t["mechanism"], "nominal": t["identified"]}
 json.dump(explicit, open("explicit.json", "w"), indent=1)
-explicit["nominal"] = dict(t["identified"], base_radius=0.3)
+explicit["nominal"] = dict(t["identified"], **{sys.argv[2]: 0.3})
 json.dump(explicit, open("both.json", "w"), indent=1)
 PYTHON
 expect_json "$MECH: an explicit nominal with gains is the machine it describes" "
@@ -148,7 +153,7 @@ floor = saved['floor']['position_error_m']['rms']
 near(j['position_error_m']['rms'], floor, 1e-12, 'explicit nominal rms')" -- \
   "$P" validate "${PLUGIN[@]}" --model explicit.json --data val.csv --json
 expect_fail 1 "$MECH: nominal given twice is refused naming the key" "both\.json" \
-  "nominal\.base_radius" "${CHAIN}s" -- "$P" validate "${PLUGIN[@]}" --model both.json --data val.csv
+  "nominal\.$SYMMETRIC" "${CHAIN}s" -- "$P" validate "${PLUGIN[@]}" --model both.json --data val.csv
 fi
 
 # Usage errors name the option.
