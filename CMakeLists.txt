@@ -108,7 +108,7 @@ install(TARGETS pkmcal_nlopt EXPORT pkmcalNloptTargets
 foreach(headers framework/include constraints/include mechanisms/include
                 mechanisms/prs3/include mechanisms/rps3/include mechanisms/ups6/include
                 mechanisms/limbs/include mechanisms/linear_delta/include
-                mechanisms/rotary_delta/include
+                mechanisms/rotary_delta/include mechanisms/orthoglide/include
                 plugins/loader/include plugins/nlopt/include)
   install(DIRECTORY ${headers}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
     FILES_MATCHING PATTERN "*.h")

@@ -42,18 +42,20 @@ target_link_libraries(pkmcal_mechanism_ups6
   PRIVATE fmt::fmt pkmcal_warnings)
 
 # Mechanisms declared by their limbs (a sphere whose centre moves with the input), and the two
-# deltas declared so.
+# deltas and the Orthoglide declared so.
 add_library(pkmcal_mechanism_limbs
   limbs/src/sphere_limbs.cpp
   limbs/src/sphere_limbs_plan.cpp
   linear_delta/src/linear_delta.cpp
   rotary_delta/src/rotary_delta.cpp
+  orthoglide/src/orthoglide.cpp
 )
 add_library(pkmcal::mechanism_limbs ALIAS pkmcal_mechanism_limbs)
 target_include_directories(pkmcal_mechanism_limbs PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/limbs/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/linear_delta/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/rotary_delta/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/orthoglide/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(pkmcal_mechanism_limbs
   PUBLIC pkmcal::framework pkmcal::constraints

@@ -143,7 +143,8 @@ endforeach()
 # The user's workflow on every registered mechanism, the 6-PUS plugin included: init,
 # simulate, calibrate on half the rows, validate on the other half against the noise floor.
 # One entry per mechanism; plugins.workflow.list fails if `plugins --json` lists another set.
-set(pkmcal_workflow_mechanisms 3-PRS 3-RPS 6-UPS 6-PUS linear-delta rotary-delta)
+set(pkmcal_workflow_mechanisms 3-PRS 3-RPS 6-UPS 6-PUS linear-delta rotary-delta
+  orthoglide)
 foreach(mechanism ${pkmcal_workflow_mechanisms})
   add_test(NAME plugins.workflow.${mechanism}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/mechanism_workflow_test.sh

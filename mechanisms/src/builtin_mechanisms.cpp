@@ -1,6 +1,7 @@
 #include "pkmcal/mechanisms/builtin_mechanisms.h"
 
 #include "pkmcal/mechanisms/linear_delta/linear_delta.h"
+#include "pkmcal/mechanisms/orthoglide/orthoglide.h"
 #include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
 #include "pkmcal/mechanisms/rotary_delta/rotary_delta.h"
 #include "pkmcal/mechanisms/rps3/rps3_mechanism.h"
@@ -14,6 +15,7 @@ void RegisterBuiltinMechanisms(MechanismRegistry& registry) {
   registry.Register(ups6::Ups6MechanismType());
   registry.Register(linear_delta::LinearDeltaMechanismType());
   registry.Register(rotary_delta::RotaryDeltaMechanismType());
+  registry.Register(orthoglide::OrthoglideMechanismType());
 }
 
 }  // namespace pkmcal

@@ -14,6 +14,7 @@
 #include "pkmcal/framework/rotation.h"
 #include "pkmcal/framework/simulation.h"
 #include "pkmcal/mechanisms/linear_delta/linear_delta.h"
+#include "pkmcal/mechanisms/orthoglide/orthoglide.h"
 #include "pkmcal/mechanisms/rotary_delta/rotary_delta.h"
 
 using namespace pkmcal;
@@ -200,4 +201,37 @@ TEST_CASE("deltas: the staged plan recovers a perturbed machine from noise-free 
     CHECK(report.position->max <= 1e-9);
     CHECK(report.orientation->max <= 1e-9);
   }
+}
+
+TEST_CASE("orthoglide (declared from limbs only): closed-form poses, IK, calibration", "[delta]") {
+  const SphereLimbMechanism machine(orthoglide::Declaration(),
+                                    orthoglide::NominalGeometry(orthoglide::OrthoglideDesign{}));
+  const double L = 0.30;
+  // Input 0: the platform at the origin, every arm along its axis.
+  CHECK(SolveForwardKinematics(machine, Eigen::Vector3d::Zero()).pose.position.norm() <= 1e-12);
+  // Equal inputs t: by symmetry p = s (1, 1, 1) with (L - t + s)^2 + 2 s^2 = L^2.
+  for (const double t : {0.04, -0.03}) {
+    const double m = L - t;
+    const double s = (-m + std::sqrt(m * m - 3.0 * (m * m - L * L))) / 3.0;
+    const ForwardKinematicsResult fk =
+        SolveForwardKinematics(machine, Eigen::Vector3d::Constant(t));
+    REQUIRE(fk.converged());
+    CHECK((fk.pose.position - Eigen::Vector3d::Constant(s)).norm() <= 1e-12);
+    const InverseKinematicsResult ik = machine.InverseKinematics(fk.pose);
+    REQUIRE(ik.ok);
+    CHECK((ik.inputs - Eigen::Vector3d::Constant(t)).norm() <= 1e-12);
+  }
+  ExperimentOptions options;
+  options.levels = 4;
+  options.range = orthoglide::kDefaultInputRange;
+  options.perturb = 1e-3;
+  options.seed = 8;
+  const SimulatedExperiment experiment = SimulateExperiment(machine, options);
+  REQUIRE(experiment.skipped == 0);
+  const Calibration calibration = Calibrate(
+      machine, std::make_shared<MeasurementSet>(experiment.identify), GaussNewtonOptimizer());
+  const ValidationReport report = ValidateModel(*calibration.identified, experiment.validate);
+  CHECK(report.fk_failures == 0);
+  CHECK(report.position->max <= 1e-9);
+  CHECK(report.orientation->max <= 1e-9);
 }

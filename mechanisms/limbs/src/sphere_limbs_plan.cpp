@@ -170,4 +170,72 @@ std::unique_ptr<Mechanism> SphereLimbMechanism::WithParameters(
   return std::make_unique<SphereLimbMechanism>(declaration_, g);
 }
 
+std::unique_ptr<ParameterStore> SphereLimbMechanism::Parameters() const {
+  auto store = std::make_unique<ParameterStore>();
+  ParameterBlock rotation;
+  rotation.name = kRotationBlock;
+  rotation.value = Eigen::Map<const Eigen::VectorXd>(geometry_.R0.data(), 9);
+  rotation.manifold = std::make_shared<RotationManifold>();
+  store->Add(rotation);
+  const bool line = declaration_.path == CentrePath::kLine;
+  for (int limb = 1; limb <= 3; ++limb) {
+    const SphereLimb& g = geometry_.limbs[limb - 1];
+    store->AddEuclidean(Block(limb, line ? "C" : "A"), g.point);
+    store->AddUnitVector(Block(limb, line ? "a" : "axis"), g.direction);
+    if (!line) store->AddEuclidean(Block(limb, "c"), g.crank);
+    store->AddEuclidean(Block(limb, "e"), g.e);
+    store->AddScalar(Block(limb, "L"), g.L);
+  }
+  return store;
+}
+
+Eigen::MatrixXd SphereLimbMechanism::ClosureParameterJacobian(const Eigen::VectorXd& inputs,
+                                                              const Pose& pose) const {
+  // Columns: R0 (9, column by column), then per limb point (3), direction (3), [crank (3)],
+  // e (3), L (1).
+  const bool line = declaration_.path == CentrePath::kLine;
+  const int per_limb = line ? 10 : 13;
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, 9 + 3 * per_limb);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      // d(R R0^T) / d R0(i, j) = R e_j e_i^T; the orientation rows are vee(skew(.)).
+      const Eigen::Matrix3d dS = pose.rotation.col(j) * Eigen::RowVector3d::Unit(i);
+      const Eigen::Matrix3d skew = 0.5 * (dS - dS.transpose());
+      J.block<3, 1>(3, 3 * j + i) = Eigen::Vector3d(skew(2, 1), skew(0, 2), skew(1, 0));
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    const SphereLimb& limb = geometry_.limbs[k];
+    const double q = inputs[k];
+    const Eigen::Vector3d w =
+        pose.rotation * limb.e + pose.position - LimbCentre(declaration_.path, limb, q);
+    const Eigen::RowVector3d u = w.transpose() / w.norm();
+    int column = 9 + per_limb * k;
+    J.block<1, 3>(k, column) = -u;
+    column += 3;
+    if (line) {
+      J.block<1, 3>(k, column) = -q * u;
+      column += 3;
+    } else {
+      const Eigen::Vector3d& n = limb.direction;
+      const Eigen::Vector3d& c = limb.crank;
+      Eigen::Matrix3d skew_c;
+      skew_c << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+      Eigen::Matrix3d skew_n;
+      skew_n << 0, -n.z(), n.y(), n.z(), 0, -n.x(), -n.y(), n.x(), 0;
+      const double cq = std::cos(q), sq = std::sin(q);
+      const Eigen::Matrix3d d_n =
+          -sq * skew_c + (1.0 - cq) * (n * c.transpose() + n.dot(c) * Eigen::Matrix3d::Identity());
+      const Eigen::Matrix3d M =
+          cq * Eigen::Matrix3d::Identity() + sq * skew_n + (1.0 - cq) * n * n.transpose();
+      J.block<1, 3>(k, column) = -u * d_n;
+      J.block<1, 3>(k, column + 3) = -u * M;
+      column += 6;
+    }
+    J.block<1, 3>(k, column) = u * pose.rotation;
+    J(k, column + 3) = -1.0;
+  }
+  return J;
+}
+
 }  // namespace pkmcal::limbs

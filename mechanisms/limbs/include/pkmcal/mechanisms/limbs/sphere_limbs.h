@@ -101,6 +101,12 @@ class SphereLimbMechanism final : public Mechanism {
   std::unique_ptr<CalibrationPlan> MakeCalibrationPlan(
       std::shared_ptr<const MeasurementSet> data, const CalibrationOptions& options) const override;
   std::unique_ptr<Mechanism> WithParameters(const ParameterStore& parameters) const override;
+  /// "platform_rotation" (SO3) and per limb the path's blocks, "limb<k>.e", "limb<k>.L" (the
+  /// plan's names). Null directions for the simultaneous methods: e against the path's point
+  /// (only C - R0 e is seen) and, for circles, the crank along its axis.
+  std::unique_ptr<ParameterStore> Parameters() const override;
+  Eigen::MatrixXd ClosureParameterJacobian(const Eigen::VectorXd& inputs,
+                                           const Pose& pose) const override;
   double PlatformRadius() const override;
   double BaseRadius() const override;
 
