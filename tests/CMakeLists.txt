@@ -50,6 +50,7 @@ add_executable(pkmcal_tests
   mechanisms/fk_assembly_mode_test.cpp
   mechanisms/rps3_test.cpp
   mechanisms/ups6_test.cpp
+  mechanisms/delta_test.cpp
   mechanisms/robust_calibration_test.cpp
   plugins/nlopt_optimizer_test.cpp
   app/run_meter_test.cpp
@@ -93,7 +94,7 @@ add_test(NAME cli.held_out
           ${PROJECT_SOURCE_DIR}/examples/data)
 set_tests_properties(cli.held_out PROPERTIES LABELS cli)
 # Actuator gains (docs/gains.md): simulate --perturb-gains, calibrate --gains, per mechanism.
-foreach(mechanism 3-PRS 3-RPS 6-UPS)
+foreach(mechanism 3-PRS 3-RPS 6-UPS linear-delta rotary-delta)
   add_test(NAME cli.gains.${mechanism}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gains_test.sh $<TARGET_FILE:pkmcal> ${mechanism})
   set_tests_properties(cli.gains.${mechanism} PROPERTIES LABELS "cli;gains")
@@ -108,6 +109,10 @@ foreach(mechanism 3-PRS 3-RPS 6-UPS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_test.sh $<TARGET_FILE:pkmcal> ${mechanism})
   set_tests_properties(cli.report.${mechanism} PROPERTIES LABELS cli)
 endforeach()
+# ik --independent, plugins --json independent_coordinates (the deltas).
+add_test(NAME cli.independent
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/independent_test.sh $<TARGET_FILE:pkmcal>)
+set_tests_properties(cli.independent PROPERTIES LABELS cli)
 # `pkmcal import` (docs/import-map.md) on the real example and on bad maps and values.
 add_test(NAME cli.robust
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/robust_test.sh $<TARGET_FILE:pkmcal>
@@ -159,7 +164,8 @@ endforeach()
 # The user's workflow on every registered mechanism, the 6-PUS plugin included: init,
 # simulate, calibrate on half the rows, validate on the other half against the noise floor.
 # One entry per mechanism; plugins.workflow.list fails if `plugins --json` lists another set.
-set(pkmcal_workflow_mechanisms 3-PRS 3-RPS 6-UPS 6-PUS)
+set(pkmcal_workflow_mechanisms 3-PRS 3-RPS 6-UPS 6-PUS linear-delta rotary-delta
+  orthoglide)
 foreach(mechanism ${pkmcal_workflow_mechanisms})
   add_test(NAME plugins.workflow.${mechanism}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/mechanism_workflow_test.sh

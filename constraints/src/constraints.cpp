@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "jacobian_rows.h"
 #include "pkmcal/constraints/planar_point_on_circle.h"
 #include "pkmcal/constraints/point_on_line.h"
 #include "pkmcal/constraints/point_on_plane.h"
@@ -17,14 +18,6 @@ namespace {
 
 using Vec3 = Eigen::Map<const Eigen::Vector3d>;
 
-void Put(double* out, const Eigen::RowVector3d& row) {
-  Eigen::Map<Eigen::RowVector3d> target(out);
-  target = row;
-}
-void PutMatrix(double* out, const Eigen::Matrix3d& matrix) {
-  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> target(out);
-  target = matrix;
-}
 void CheckSizes(const char* constraint, size_t measurements, size_t inputs) {
   if (measurements != inputs) {
     throw Error(
