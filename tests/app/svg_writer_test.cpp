@@ -5,7 +5,6 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <regex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,6 +25,27 @@ double Attribute(const std::string& text, size_t at, const std::string& name) {
   const size_t key = text.find(" " + name + "=\"", start);
   REQUIRE(key != std::string::npos);
   return std::stod(text.substr(key + name.size() + 3));
+}
+
+// The value of the first `points="..."` of a <polyline> in `svg` ("" if there is none).
+std::string FirstPolylinePoints(const std::string& svg) {
+  const std::string key = "<polyline points=\"";
+  const size_t begin = svg.find(key);
+  if (begin == std::string::npos) return "";
+  const size_t start = begin + key.size();
+  return svg.substr(start, svg.find('"', start) - start);
+}
+
+// The first error bar's path `d="Mx y1Vy2..."` in `svg`: y1 and y2.
+std::pair<double, double> FirstVerticalPath(const std::string& svg) {
+  const std::string key = "class=\"error-bar\" d=\"M";
+  const size_t begin = svg.find(key);
+  REQUIRE(begin != std::string::npos);
+  const size_t space = svg.find(' ', begin + key.size());
+  const size_t v = svg.find('V', space);
+  REQUIRE(space != std::string::npos);
+  REQUIRE(v != std::string::npos);
+  return {std::stod(svg.substr(space + 1, v - space - 1)), std::stod(svg.substr(v + 1))};
 }
 
 }  // namespace
@@ -98,12 +118,9 @@ TEST_CASE("SVG: scatter marks points, polylines skip non-finite values") {
   CHECK(Count(out, "class=\"marked\"") == 1);
   CHECK(Count(out, "class=\"point\"") == 2);
   CHECK(out.find(">outlier<") != std::string::npos);  // in the legend
-  const std::smatch m = [&] {
-    std::smatch match;
-    REQUIRE(std::regex_search(out, match, std::regex("<polyline points=\"([^\"]*)\"")));
-    return match;
-  }();
-  CHECK(Count(m[1].str(), ",") == 2);  // two of the three points
+  const std::string points = FirstPolylinePoints(out);
+  REQUIRE(!points.empty());
+  CHECK(Count(points, ",") == 2);  // two of the three points
 }
 
 TEST_CASE("SVG: bars with error bars are drawn to scale") {
@@ -117,9 +134,8 @@ TEST_CASE("SVG: bars with error bars are drawn to scale") {
   const double h1 = Attribute(out, first, "height"), h2 = Attribute(out, second, "height");
   CHECK(h2 / h1 == Approx(2.0).epsilon(0.01));  // |-2| / |1| (coordinates rounded to 0.01)
   // The error bar spans 2 x 0.5 = one bar height: d="Mx top Vlow ...".
-  std::smatch m;
-  REQUIRE(std::regex_search(out, m, std::regex("d=\"M[-0-9.]+ ([-0-9.]+)V([-0-9.]+)")));
-  CHECK(std::stod(m[2].str()) - std::stod(m[1].str()) == Approx(h1).epsilon(0.01));
+  const auto [top, low] = FirstVerticalPath(out);
+  CHECK(low - top == Approx(h1).epsilon(0.01));
   CHECK_THROWS_AS(plot.Bars({"a"}, {1.0, 2.0}, {}, "grey"), std::invalid_argument);
 }
 
@@ -131,9 +147,9 @@ TEST_CASE("SVG: a log axis labels its decades and leaves out values <= 0") {
   for (const char* label : {">1e-05<", ">0.0001<", ">0.001<"}) {
     CHECK(out.find(label) != std::string::npos);
   }
-  std::smatch m;
-  REQUIRE(std::regex_search(out, m, std::regex("<polyline points=\"([^\"]*)\"")));
-  CHECK(Count(m[1].str(), ",") == 2);
+  const std::string points = FirstPolylinePoints(out);
+  REQUIRE(!points.empty());
+  CHECK(Count(points, ",") == 2);
 }
 
 TEST_CASE("SVG: a log axis spanning less than a decade labels nice values") {
