@@ -720,22 +720,28 @@ class Importer {
     const std::string what = ColumnName(c);
     if (f.text.empty()) Fail(line_number, f.column, what + ": empty value");
     std::string_view digits = f.text;
+    // One sign at most, as in our CSV: from_chars takes a '-' but no '+', and "+-0.1" is no
+    // number.
     if (digits.front() == '+') digits.remove_prefix(1);
+    const bool second_sign = f.text.front() == '+' && !digits.empty() &&
+                             (digits.front() == '+' || digits.front() == '-');
     double raw = 0.0;
     const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), raw);
     if (ec == std::errc::result_out_of_range) {
-      Fail(line_number, f.column, fmt::format("{}: value '{}' is out of range", what, f.text));
+      Fail(line_number, f.column,
+           fmt::format("{}: value '{}' is out of range", what, Excerpt(f.text)));
     }
-    if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty()) {
-      Fail(line_number, f.column, fmt::format("{}: '{}' is not a number", what, f.text));
+    if (second_sign || ec != std::errc() || end != digits.data() + digits.size() ||
+        digits.empty()) {
+      Fail(line_number, f.column, fmt::format("{}: '{}' is not a number", what, Excerpt(f.text)));
     }
     if (!std::isfinite(raw)) {
-      Fail(line_number, f.column, fmt::format("{}: non-finite value '{}'", what, f.text));
+      Fail(line_number, f.column, fmt::format("{}: non-finite value '{}'", what, Excerpt(f.text)));
     }
     const double value = c.scale * (raw * c.factor) + c.offset;
     if (!std::isfinite(value)) {
       Fail(line_number, f.column,
-           fmt::format("{}: '{}' is not finite after conversion", what, f.text));
+           fmt::format("{}: '{}' is not finite after conversion", what, Excerpt(f.text)));
     }
     return value;
   }

@@ -221,6 +221,13 @@ expect_fail 1 "bad value: file:line:col and both column names" "$TARGET" \
   "bad-value\.csv:5:$col: column 'position_y' \(y\): 'n/a' is not a number" -- \
   "$PKMCAL" import --data "$WORK/bad-value.csv" --map "$EXAMPLE/map.json" --out "$TARGET"
 
+# Two signs are no number (the contract's CSV refuses "+-0.1"; the importer read it as -0.1).
+awk -F, 'BEGIN { OFS = "," } NR == 5 { $8 = "+-0.1" } { print }' "$EXAMPLE/poses_108.csv" \
+  >"$WORK/two-signs.csv"
+expect_fail 1 "bad value: two signs" "$TARGET" \
+  "two-signs\.csv:5:$col: column 'position_y' \(y\): '\+-0\.1' is not a number" -- \
+  "$PKMCAL" import --data "$WORK/two-signs.csv" --map "$EXAMPLE/map.json" --out "$TARGET"
+
 awk -F, 'BEGIN { OFS = "," } NR == 9 { $13 = "1.5" } { print }' "$EXAMPLE/poses_108.csv" \
   >"$WORK/bad-quaternion.csv"
 expect_fail 1 "bad value: quaternion off unit norm" "$TARGET" \
