@@ -40,6 +40,8 @@ add_library(pkmcal_framework
   src/actuator_gains.cpp
   src/explicit_nominal.cpp
   src/thread_pool.cpp
+  src/identifiability.cpp
+  src/conformance.cpp
 )
 add_library(pkmcal::framework ALIAS pkmcal_framework)
 target_include_directories(pkmcal_framework PUBLIC

@@ -45,7 +45,6 @@ add_executable(pkmcal_tests
   mechanisms/prs3_validation_test.cpp
   mechanisms/prs3_benchmark_test.cpp
   mechanisms/prs3_calibration_test.cpp
-  mechanisms/mechanism_conformance_test.cpp
   mechanisms/simulation_noise_test.cpp
   mechanisms/fk_assembly_mode_test.cpp
   mechanisms/rps3_test.cpp
@@ -122,6 +121,15 @@ add_test(NAME cli.import
           ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
 set_tests_properties(cli.import PROPERTIES LABELS cli)
 
+# The conformance kit (pkmcal/framework/conformance.h) on every built-in, and on faulty
+# mechanisms (tests/support/wrapped_mechanism.h): its own executable, like the one above.
+add_executable(pkmcal_conformance_tests mechanisms/mechanism_conformance_test.cpp
+  framework/conformance_test.cpp)
+target_include_directories(pkmcal_conformance_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(pkmcal_conformance_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
+target_link_libraries(pkmcal_conformance_tests PRIVATE
+  pkmcal_catch_main pkmcal::framework pkmcal::mechanisms fmt::fmt pkmcal_warnings)
+catch_discover_tests(pkmcal_conformance_tests)
 # --- Mechanism plugins: topologies, the loader, the installed package ----------------------
 # Small plugins the tests load (tests/plugins/test_plugin_*.cpp) and the out-of-tree example's
 # source built here too. They link no pkmcal library: they take the framework's symbols from

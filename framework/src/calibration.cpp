@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pkmcal/framework/identifiability.h"
 #include "pkmcal/framework/pose_error.h"
 
 namespace pkmcal {
@@ -29,6 +30,12 @@ Calibration Calibrate(const Mechanism& start, std::shared_ptr<const MeasurementS
   }
   const std::unique_ptr<CalibrationPlan> plan = start.MakeCalibrationPlan(std::move(data), options);
   Calibration calibration;
+  // The actuator gains are kept unless options.gains asks for them (and then every gain is
+  // identified): not listed.
+  for (std::string& name : BlocksNotIdentified(*plan)) {
+    const bool gain = name.size() > 5 && name.compare(name.size() - 5, 5, ".gain") == 0;
+    if (!gain) calibration.not_identified.push_back(std::move(name));
+  }
   calibration.result = RunPlan(*plan, optimizer, run);
   calibration.identified = start.WithParameters(*calibration.result.parameters);
   return calibration;

@@ -3,6 +3,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "pkmcal/framework/calibration_plan.h"
 #include "pkmcal/framework/measurement.h"
@@ -14,6 +15,10 @@ namespace pkmcal {
 struct Calibration {
   CalibrationResult result;
   std::unique_ptr<Mechanism> identified;  ///< in the frames {S}, {T} of the data
+  /// Blocks of the plan that no stage identifies, kept at the start's values
+  /// (BlocksNotIdentified, identifiability.h): what the data cannot determine. The actuator
+  /// gains, identified only with CalibrationOptions::gains, are not listed.
+  std::vector<std::string> not_identified;
 };
 
 /// A residual at a sub-problem's start above this many machine sizes (base and platform
