@@ -20,6 +20,7 @@ add_executable(pkmcal
   report_command.cpp
   predict_command.cpp
   report_covariance.cpp
+  check_plugin_command.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader

@@ -13,6 +13,7 @@
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/error.h"
+#include "pkmcal/framework/identifiability.h"
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/framework/thread_pool.h"
@@ -113,6 +114,10 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
     } catch (const ConvergenceError& e) {
       throw ConvergenceError(std::string(e.what()) +
                              " (--keep-unconverged writes the model all the same)");
+    } catch (const DegenerateDataError& e) {  // structural, or the data's (identifiability.h)
+      throw DegenerateDataError(
+          ClassifyDegeneracy(e.what(), *model.mechanism, calibration_options, run_options,
+                             mechanisms.Find(model.file.mechanism()).default_input_range));
     }
   };
   auto calibrate = [&](std::shared_ptr<const MeasurementSet> rows) {
@@ -188,6 +193,7 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
       json["rows_used"] = outcome.rows_used;
     }
     json["fit"] = FitJson(verdict, calibration.result, noise);
+    json["not_identified"] = calibration.not_identified;
     AddParametersAndResiduals(*model.mechanism, data, calibration_options, calibration.result,
                               json);
     report = OutputJson(json, 2) + "\n";
@@ -209,6 +215,12 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
                  part.summary.final_rms(), part.analysis.condition,
                  part.summary.converged() ? "" : "  (" + part.summary.TerminationText() + ")");
     }
+  }
+  if (!calibration.not_identified.empty()) {
+    fmt::print(
+        "not identified, kept at the model's values (the plan estimates them in no "
+        "stage): {}\n",
+        fmt::join(calibration.not_identified, ", "));
   }
   PrintHeldOutErrors(held_out_errors, options);
   if (const std::string gains = GainSummary(*calibration.identified, calibration.result);

@@ -120,3 +120,15 @@ struct ReportOptions {
 int RunReport(const MechanismRegistry& registry, const ReportOptions& options);
 
 }  // namespace pkmcal::app
+
+namespace pkmcal::app {
+
+struct CheckPluginOptions {
+  std::string mechanism, model;  // model: empty for the type's default design
+  bool json = false;
+};
+/// The conformance kit (pkmcal/framework/conformance.h): exit 0 when every check passes;
+/// Error (exit 1) naming the failing checks otherwise.
+int RunCheckPlugin(const MechanismRegistry& registry, const CheckPluginOptions& options);
+
+}  // namespace pkmcal::app

@@ -270,6 +270,17 @@ int main(int argc, char** argv) {
                          "validate --json --rows output of the calibrated model (with --before)");
   report_cmd->callback([&] { run = [&](const auto& r) { return app::RunReport(r, report); }; });
 
+  app::CheckPluginOptions check_plugin;
+  CLI::App* check_cmd = app.add_subcommand(
+      "check-plugin",
+      "Run the conformance kit on a mechanism: Jacobians, IK/FK, model files, identifiability");
+  check_cmd->add_option("mechanism", check_plugin.mechanism, "Registered mechanism name")
+      ->required();
+  check_cmd->add_option("--model", check_plugin.model, "Check this model's machine (JSON)");
+  check_cmd->add_flag("--json", check_plugin.json, "One JSON object on stdout");
+  check_cmd->callback(
+      [&] { run = [&](const auto& r) { return app::RunCheckPlugin(r, check_plugin); }; });
+
   // --- plugins: the `plugins` command and `--plugin PATH` ----------------------------------
   app::PluginsOptions plugins;
   CLI::App* plugins_cmd = app.add_subcommand(

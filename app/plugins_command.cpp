@@ -24,6 +24,14 @@ std::vector<std::string> IndependentCoordinatesOf(const MechanismRegistry& mecha
   }
 }
 
+// Why the declared degrees of freedom differ from the Gruebler-Kutzbach count (the topology's
+// declared exception); empty when they agree.
+std::string MobilityReason(const Topology& topology) {
+  if (topology.GrueblerKutzbachMobility() == topology.degrees_of_freedom()) return {};
+  if (topology.mobility_exception()) return topology.mobility_exception()->reason;
+  return "no reason declared";  // Register refuses such a topology
+}
+
 }  // namespace
 
 int RunPlugins(const MechanismRegistry& mechanisms, const OptimizerRegistry& optimizers,
@@ -40,6 +48,10 @@ int RunPlugins(const MechanismRegistry& mechanisms, const OptimizerRegistry& opt
       if (type->topology) {
         entry["degrees_of_freedom"] = type->topology->degrees_of_freedom();
         entry["topology"] = type->topology->Summary();
+        entry["gruebler_mobility"] = type->topology->GrueblerKutzbachMobility();
+        if (const std::string why = MobilityReason(*type->topology); !why.empty()) {
+          entry["mobility_exception"] = why;
+        }
       }
       list.push_back(std::move(entry));
     }
@@ -51,7 +63,14 @@ int RunPlugins(const MechanismRegistry& mechanisms, const OptimizerRegistry& opt
   fmt::print("mechanisms:\n");
   for (const MechanismType* type : types) {
     fmt::print("  {:<12} {} actuators  {}\n", type->name, type->num_actuators, type->source);
-    if (type->topology) fmt::print("  {:<12} {}\n", "", type->topology->Summary());
+    if (type->topology) {
+      const Topology& topology = *type->topology;
+      fmt::print("  {:<12} {}\n", "", topology.Summary());
+      const std::string why = MobilityReason(topology);
+      fmt::print("  {:<12} degrees of freedom {}, Gruebler count {}{}\n", "",
+                 topology.degrees_of_freedom(), topology.GrueblerKutzbachMobility(),
+                 why.empty() ? "" : ": " + why);
+    }
   }
   fmt::print("optimizers:\n");
   for (const std::string& name : optimizers.Names()) fmt::print("  {}\n", name);

@@ -138,7 +138,7 @@ catch_discover_tests(pkmcal_conformance_tests)
 set(PKMCAL_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test-plugins)
 set(pkmcal_test_plugins)
 foreach(plugin no_entry other_abi older_abi other_type_size duplicate bad_topology throw_int
-               6pus)
+               6pus faults)
   set(source plugins/test_plugin_${plugin}.cpp)
   if(plugin STREQUAL "6pus")
     set(source ${PROJECT_SOURCE_DIR}/examples/out_of_tree_plugin/pus6_plugin.cpp)
@@ -148,6 +148,11 @@ foreach(plugin no_entry other_abi older_abi other_type_size duplicate bad_topolo
     $<TARGET_PROPERTY:pkmcal_framework,INTERFACE_INCLUDE_DIRECTORIES>
     $<TARGET_PROPERTY:pkmcal_constraints,INTERFACE_INCLUDE_DIRECTORIES>)
   target_link_libraries(pkmcal_test_plugin_${plugin} PRIVATE Eigen3::Eigen fmt::fmt pkmcal_warnings)
+  if(plugin STREQUAL "faults")  # wraps built-in mechanisms, taken from the host executable
+    target_include_directories(pkmcal_test_plugin_${plugin} PRIVATE
+      $<TARGET_PROPERTY:pkmcal_mechanisms,INTERFACE_INCLUDE_DIRECTORIES>
+      ${CMAKE_CURRENT_SOURCE_DIR})
+  endif()
   set_target_properties(pkmcal_test_plugin_${plugin} PROPERTIES
     PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PKMCAL_TEST_PLUGIN_DIR})
   pkmcal_reuse_precompiled_headers(pkmcal_test_plugin_${plugin})
@@ -160,6 +165,16 @@ target_compile_definitions(pkmcal_tests PRIVATE
   PKMCAL_TEST_PLUGIN_DIR="${PKMCAL_TEST_PLUGIN_DIR}")
 set_target_properties(pkmcal_tests PROPERTIES ENABLE_EXPORTS ON)
 add_dependencies(pkmcal_tests ${pkmcal_test_plugins})
+
+# The conformance kit (`check-plugin`), `plugins`' mobility, degeneracy's cause and what the
+# deltas keep (tests/cli/check_plugin_test.sh), one entry per section.
+foreach(section builtins plugins faults notes)
+  add_test(NAME cli.check_plugin.${section}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_plugin_test.sh $<TARGET_FILE:pkmcal>
+            ${PKMCAL_TEST_PLUGIN_DIR} ${section})
+  set_tests_properties(cli.check_plugin.${section} PROPERTIES LABELS "cli;plugins;conformance"
+    TIMEOUT 600)
+endforeach()
 
 # `pkmcal --plugin` and PKMCAL_PLUGIN_PATH: good and bad plugins through the command line, one
 # entry per section of the script.
