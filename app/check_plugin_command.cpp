@@ -2,6 +2,7 @@
 // (pkmcal/framework/conformance.h) on one registered mechanism, built-in or loaded.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "command_support.h"
@@ -44,7 +45,12 @@ int RunCheckPlugin(const MechanismRegistry& registry, const CheckPluginOptions& 
   } else {
     fmt::print("check-plugin {} ({}), {}:\n", type.name, type.source, report.machine);
     for (const ConformanceCheck& check : report.checks) fmt::print("{}\n", check.Line());
-    if (failed.empty()) fmt::print("all {} checks pass\n", report.checks.size());
+    const auto skipped = std::count_if(report.checks.begin(), report.checks.end(),
+                                       [](const ConformanceCheck& c) { return c.skipped; });
+    if (failed.empty()) {
+      fmt::print("all {} checks pass{}\n", report.checks.size(),
+                 skipped > 0 ? fmt::format(" ({} skipped)", skipped) : "");
+    }
   }
   if (!failed.empty()) {
     throw Error(fmt::format("check-plugin {}: {} of {} checks fail: {}", type.name, failed.size(),
