@@ -45,7 +45,6 @@ add_executable(pkmcal_tests
   mechanisms/prs3_validation_test.cpp
   mechanisms/prs3_benchmark_test.cpp
   mechanisms/prs3_calibration_test.cpp
-  mechanisms/mechanism_conformance_test.cpp
   mechanisms/simulation_noise_test.cpp
   mechanisms/fk_assembly_mode_test.cpp
   mechanisms/rps3_test.cpp
@@ -122,6 +121,15 @@ add_test(NAME cli.import
           ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
 set_tests_properties(cli.import PROPERTIES LABELS cli)
 
+# The conformance kit (pkmcal/framework/conformance.h) on every built-in, and on faulty
+# mechanisms (tests/support/wrapped_mechanism.h): its own executable, like the one above.
+add_executable(pkmcal_conformance_tests mechanisms/mechanism_conformance_test.cpp
+  framework/conformance_test.cpp)
+target_include_directories(pkmcal_conformance_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(pkmcal_conformance_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
+target_link_libraries(pkmcal_conformance_tests PRIVATE
+  pkmcal_catch_main pkmcal::framework pkmcal::mechanisms fmt::fmt pkmcal_warnings)
+catch_discover_tests(pkmcal_conformance_tests)
 # --- Mechanism plugins: topologies, the loader, the installed package ----------------------
 # Small plugins the tests load (tests/plugins/test_plugin_*.cpp) and the out-of-tree example's
 # source built here too. They link no pkmcal library: they take the framework's symbols from
@@ -130,7 +138,7 @@ set_tests_properties(cli.import PROPERTIES LABELS cli)
 set(PKMCAL_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test-plugins)
 set(pkmcal_test_plugins)
 foreach(plugin no_entry other_abi older_abi other_type_size duplicate bad_topology throw_int
-               6pus)
+               6pus faults)
   set(source plugins/test_plugin_${plugin}.cpp)
   if(plugin STREQUAL "6pus")
     set(source ${PROJECT_SOURCE_DIR}/examples/out_of_tree_plugin/pus6_plugin.cpp)
@@ -140,6 +148,11 @@ foreach(plugin no_entry other_abi older_abi other_type_size duplicate bad_topolo
     $<TARGET_PROPERTY:pkmcal_framework,INTERFACE_INCLUDE_DIRECTORIES>
     $<TARGET_PROPERTY:pkmcal_constraints,INTERFACE_INCLUDE_DIRECTORIES>)
   target_link_libraries(pkmcal_test_plugin_${plugin} PRIVATE Eigen3::Eigen fmt::fmt pkmcal_warnings)
+  if(plugin STREQUAL "faults")  # wraps built-in mechanisms, taken from the host executable
+    target_include_directories(pkmcal_test_plugin_${plugin} PRIVATE
+      $<TARGET_PROPERTY:pkmcal_mechanisms,INTERFACE_INCLUDE_DIRECTORIES>
+      ${CMAKE_CURRENT_SOURCE_DIR})
+  endif()
   set_target_properties(pkmcal_test_plugin_${plugin} PROPERTIES
     PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PKMCAL_TEST_PLUGIN_DIR})
   pkmcal_reuse_precompiled_headers(pkmcal_test_plugin_${plugin})
@@ -152,6 +165,16 @@ target_compile_definitions(pkmcal_tests PRIVATE
   PKMCAL_TEST_PLUGIN_DIR="${PKMCAL_TEST_PLUGIN_DIR}")
 set_target_properties(pkmcal_tests PROPERTIES ENABLE_EXPORTS ON)
 add_dependencies(pkmcal_tests ${pkmcal_test_plugins})
+
+# The conformance kit (`check-plugin`), `plugins`' mobility, degeneracy's cause and what the
+# deltas keep (tests/cli/check_plugin_test.sh), one entry per section.
+foreach(section builtins plugins faults notes)
+  add_test(NAME cli.check_plugin.${section}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_plugin_test.sh $<TARGET_FILE:pkmcal>
+            ${PKMCAL_TEST_PLUGIN_DIR} ${section})
+  set_tests_properties(cli.check_plugin.${section} PROPERTIES LABELS "cli;plugins;conformance"
+    TIMEOUT 600)
+endforeach()
 
 # `pkmcal --plugin` and PKMCAL_PLUGIN_PATH: good and bad plugins through the command line, one
 # entry per section of the script.
