@@ -118,6 +118,7 @@ foreach(headers framework/include constraints/include mechanisms/include
                 mechanisms/prs3/include mechanisms/rps3/include mechanisms/ups6/include
                 mechanisms/limbs/include mechanisms/linear_delta/include
                 mechanisms/rotary_delta/include mechanisms/orthoglide/include
+                mechanisms/rus6/include
                 plugins/loader/include plugins/nlopt/include)
   install(DIRECTORY ${headers}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
     FILES_MATCHING PATTERN "*.h")

@@ -41,14 +41,15 @@ target_link_libraries(pkmcal_mechanism_ups6
   PUBLIC pkmcal::framework pkmcal::constraints
   PRIVATE fmt::fmt pkmcal_warnings)
 
-# Mechanisms declared by their limbs (a sphere whose centre moves with the input), and the two
-# deltas and the Orthoglide declared so.
+# Mechanisms declared by their limbs (a sphere whose centre or radius moves with the input), and
+# the two deltas, the Orthoglide and the 6-RUS declared so.
 add_library(pkmcal_mechanism_limbs
   limbs/src/sphere_limbs.cpp
   limbs/src/sphere_limbs_plan.cpp
   linear_delta/src/linear_delta.cpp
   rotary_delta/src/rotary_delta.cpp
   orthoglide/src/orthoglide.cpp
+  rus6/src/rus6.cpp
 )
 add_library(pkmcal::mechanism_limbs ALIAS pkmcal_mechanism_limbs)
 target_include_directories(pkmcal_mechanism_limbs PUBLIC
@@ -56,6 +57,7 @@ target_include_directories(pkmcal_mechanism_limbs PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/linear_delta/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/rotary_delta/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/orthoglide/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/rus6/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(pkmcal_mechanism_limbs
   PUBLIC pkmcal::framework pkmcal::constraints

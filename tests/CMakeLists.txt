@@ -51,6 +51,7 @@ add_executable(pkmcal_tests
   mechanisms/rps3_test.cpp
   mechanisms/ups6_test.cpp
   mechanisms/delta_test.cpp
+  mechanisms/limbs6_test.cpp
   mechanisms/robust_calibration_test.cpp
   plugins/nlopt_optimizer_test.cpp
   app/run_meter_test.cpp
@@ -138,7 +139,8 @@ foreach(plugin no_entry other_abi older_abi other_type_size duplicate bad_topolo
   add_library(pkmcal_test_plugin_${plugin} MODULE ${source})
   target_include_directories(pkmcal_test_plugin_${plugin} PRIVATE
     $<TARGET_PROPERTY:pkmcal_framework,INTERFACE_INCLUDE_DIRECTORIES>
-    $<TARGET_PROPERTY:pkmcal_constraints,INTERFACE_INCLUDE_DIRECTORIES>)
+    $<TARGET_PROPERTY:pkmcal_constraints,INTERFACE_INCLUDE_DIRECTORIES>
+    $<TARGET_PROPERTY:pkmcal_mechanism_limbs,INTERFACE_INCLUDE_DIRECTORIES>)
   target_link_libraries(pkmcal_test_plugin_${plugin} PRIVATE Eigen3::Eigen fmt::fmt pkmcal_warnings)
   set_target_properties(pkmcal_test_plugin_${plugin} PROPERTIES
     PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PKMCAL_TEST_PLUGIN_DIR})
@@ -165,7 +167,7 @@ endforeach()
 # simulate, calibrate on half the rows, validate on the other half against the noise floor.
 # One entry per mechanism; plugins.workflow.list fails if `plugins --json` lists another set.
 set(pkmcal_workflow_mechanisms 3-PRS 3-RPS 6-UPS 6-PUS linear-delta rotary-delta
-  orthoglide)
+  orthoglide 6-RUS)
 foreach(mechanism ${pkmcal_workflow_mechanisms})
   add_test(NAME plugins.workflow.${mechanism}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plugins/mechanism_workflow_test.sh

@@ -16,4 +16,4 @@ find_package(pkmcal 0.1 CONFIG REQUIRED)
 
 # A MODULE library: loaded at run time with dlopen, never linked against.
 add_library(pkmcal_6pus MODULE pus6_plugin.cpp)
-target_link_libraries(pkmcal_6pus PRIVATE pkmcal::framework pkmcal::constraints fmt::fmt)
+target_link_libraries(pkmcal_6pus PRIVATE pkmcal::mechanism_limbs)

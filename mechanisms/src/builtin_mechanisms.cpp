@@ -5,6 +5,7 @@
 #include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
 #include "pkmcal/mechanisms/rotary_delta/rotary_delta.h"
 #include "pkmcal/mechanisms/rps3/rps3_mechanism.h"
+#include "pkmcal/mechanisms/rus6/rus6.h"
 #include "pkmcal/mechanisms/ups6/ups6_mechanism.h"
 
 namespace pkmcal {
@@ -16,6 +17,7 @@ void RegisterBuiltinMechanisms(MechanismRegistry& registry) {
   registry.Register(linear_delta::LinearDeltaMechanismType());
   registry.Register(rotary_delta::RotaryDeltaMechanismType());
   registry.Register(orthoglide::OrthoglideMechanismType());
+  registry.Register(rus6::Rus6MechanismType());
 }
 
 }  // namespace pkmcal
