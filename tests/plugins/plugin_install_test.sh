@@ -79,8 +79,10 @@ step "build the out-of-tree plugin" "$CMAKE" --build "$WORK/build"
 local PLUGIN lines
 PLUGIN=$(find "$WORK/build" -maxdepth 1 -name '*.so' -print -quit)
 [ -n "$PLUGIN" ] || { fail "the build made a shared library" "none in $WORK/build"; finish; }
-lines=$(awk 'END { print NR }' "$SOURCE/examples/out_of_tree_plugin/pus6_plugin.cpp")
-if [ "$lines" -gt 0 ] && [ "$lines" -lt 300 ]; then pass "the plugin is $lines lines"; else fail "the plugin is short" "$lines lines"; fi
+# Declared by its limbs: at most 80 lines of code (neither blank nor only a comment).
+lines=$(awk '!/^[[:space:]]*$/ && !/^[[:space:]]*\/\// { n++ } END { print n + 0 }' \
+  "$SOURCE/examples/out_of_tree_plugin/pus6_plugin.cpp")
+if [ "$lines" -gt 0 ] && [ "$lines" -le 80 ]; then pass "the plugin is $lines lines of code"; else fail "the plugin is at most 80 lines of code" "$lines lines"; fi
 
 # plugins --json: the plugin's mechanism with the plugin's path as its source.
 local LISTED="
