@@ -259,6 +259,14 @@ TEST_CASE("limbs6: the identified schema is {legs: [...]} without a platform rot
        {"\"limbs\"", "\"axis\"", "\"c\"", "\"base_half_angle\"", "\"rod_length\""}) {
     CHECK(rus.find(key) != std::string::npos);
   }
+  // A design whose rods cannot reach the platform (the tips 0.5 m out, the joints 0.3 m: at
+  // least 0.28 m apart) is refused, naming the key.
+  const std::string short_rods =
+      R"({"mechanism": "6-RUS", "nominal": {"base_radius": 0.35, "base_half_angle": 0.2618, )"
+      R"("crank_length": 0.15, "platform_radius": 0.3, "platform_half_angle": 0.2618, )"
+      R"("rod_length": 0.25}})";
+  CHECK_THROWS_WITH(CreateMechanism(registry, ModelFile::Parse(short_rods, "r.json")),
+                    Catch::Contains("rod_length") && Catch::Contains("too short"));
   CHECK(registry.Find("6-RUS").topology->Summary() ==
         "14 bodies, 18 joints, 6 limbs (R-U-S x6), mobility 6");
 }

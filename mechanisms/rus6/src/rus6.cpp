@@ -35,15 +35,36 @@ limbs::SphereLimbDeclaration Declaration() {
 }
 
 MechanismType Rus6MechanismType() {
+  const std::vector<std::string> keys = {"base_radius",     "base_half_angle",     "crank_length",
+                                         "platform_radius", "platform_half_angle", "rod_length"};
   const Rus6Design d;
+  const std::vector<double> defaults = {d.base_radius,     d.base_half_angle,     d.crank_length,
+                                        d.platform_radius, d.platform_half_angle, d.rod_length};
   return limbs::SphereLimbMechanismType(
-      Declaration(),
-      {"base_radius", "base_half_angle", "crank_length", "platform_radius", "platform_half_angle",
-       "rod_length"},
-      {d.base_radius, d.base_half_angle, d.crank_length, d.platform_radius, d.platform_half_angle,
-       d.rod_length},
-      [](const std::vector<double>& v) {
-        return NominalGeometry(Rus6Design{v[0], v[1], v[2], v[3], v[4], v[5]});
+      Declaration(), keys,
+      [keys](const ModelNode& nominal) {
+        std::vector<double> v;
+        for (const std::string& key : keys) v.push_back(nominal.PositiveNumber(key));
+        for (const char* key : {"base_half_angle", "platform_half_angle"}) {
+          if (!(nominal.Number(key) < M_PI / 3.0)) {
+            nominal.Child(key).Fail("must be below pi/3 rad (a pair may not reach the next pair)");
+          }
+        }
+        const limbs::SphereLimbGeometry geometry =
+            NominalGeometry(Rus6Design{v[0], v[1], v[2], v[3], v[4], v[5]});
+        for (const limbs::SphereLimb& limb : geometry.limbs) {
+          // At input 0 the crank tip and the platform joint lie in the base plane's parallel
+          // planes: the rod must span their horizontal distance.
+          const Eigen::Vector3d tip = limb.point + limb.crank;
+          if (!(limb.L > (tip - limb.e).norm())) {
+            nominal.Child("rod_length")
+                .Fail("too short to reach from the crank tips to the platform");
+          }
+        }
+        return geometry;
+      },
+      [keys, defaults](ModelWriter& nominal) {
+        for (size_t k = 0; k < keys.size(); ++k) nominal.Set(keys[k], defaults[k]);
       },
       kDefaultInputRange);
 }
