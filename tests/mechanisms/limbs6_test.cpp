@@ -293,3 +293,79 @@ TEST_CASE("limbs6: the staged plan recovers perturbed machines from noise-free d
     CHECK(report.orientation->max <= 1e-9);
   }
 }
+
+TEST_CASE("limbs: growing spheres with a platform that never turns (a translational 3-UPU)",
+          "[limbs6]") {
+  limbs::SphereLimbDeclaration declaration;
+  declaration.name = "test-3-UPU";
+  declaration.path = limbs::CentrePath::kGrowing;
+  declaration.platform_side = 1.0;
+  limbs::SphereLimbGeometry geometry;
+  for (const double degrees : {210.0, 330.0, 90.0}) {
+    limbs::SphereLimb limb;
+    limb.point = OnCircle(0.3, degrees * M_PI / 180.0);
+    limb.e = OnCircle(0.1, degrees * M_PI / 180.0);
+    limb.L = 0.5;
+    geometry.limbs.push_back(limb);
+  }
+  const SphereLimbMechanism nominal(declaration, geometry);
+  // Input 0: p = (0, 0, sqrt(0.5^2 - 0.2^2)) by symmetry; equal inputs t: (0, 0, sqrt((0.5 +
+  // t)^2 - 0.2^2)).
+  for (const double t : {0.0, 0.03, -0.02}) {
+    const ForwardKinematicsResult fk =
+        SolveForwardKinematics(nominal, Eigen::Vector3d::Constant(t));
+    REQUIRE(fk.converged());
+    const double z = std::sqrt((0.5 + t) * (0.5 + t) - 0.04);
+    CHECK((fk.pose.position - Eigen::Vector3d(0, 0, z)).norm() <= 1e-12);
+  }
+  RandomStream random(6);
+  const std::unique_ptr<Mechanism> perturbed = nominal.Perturbed(1e-3, random);
+  for (const Mechanism* machine : std::vector<const Mechanism*>{&nominal, perturbed.get()}) {
+    for (const Eigen::VectorXd& q : InputGrid(3, 3, 0.04)) {
+      const ForwardKinematicsResult fk = SolveForwardKinematics(*machine, q);
+      REQUIRE(fk.converged());
+      const InverseKinematicsResult ik = machine->InverseKinematics(fk.pose);
+      REQUIRE(ik.ok);
+      CHECK((ik.inputs - q).lpNorm<Eigen::Infinity>() <= 1e-10);
+    }
+    const Eigen::Vector3d q(0.01, -0.02, 0.015);
+    const Pose pose = RetractPose(SolveForwardKinematics(*machine, q).pose,
+                                  (Vector6d() << 1e-3, -2e-3, 1e-3, 0.02, -0.01, 0.03).finished());
+    Matrix6d J_pose;
+    Eigen::MatrixXd J_inputs;
+    Vector6d c;
+    machine->EvaluateClosure(q, pose, &c, {&J_pose, &J_inputs});
+    const double h = 1e-6;
+    for (int k = 0; k < 6; ++k) {
+      Vector6d delta = Vector6d::Zero();
+      delta[k] = h;
+      Vector6d plus, minus;
+      machine->EvaluateClosure(q, RetractPose(pose, delta), &plus);
+      machine->EvaluateClosure(q, RetractPose(pose, -delta), &minus);
+      CHECK(((plus - minus) / (2 * h) - J_pose.col(k)).lpNorm<Eigen::Infinity>() <= 1e-7);
+    }
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d dq = Eigen::Vector3d::Zero();
+      dq[k] = h;
+      Vector6d plus, minus;
+      machine->EvaluateClosure(q + dq, pose, &plus);
+      machine->EvaluateClosure(q - dq, pose, &minus);
+      CHECK(((plus - minus) / (2 * h) - J_inputs.col(k)).lpNorm<Eigen::Infinity>() <= 1e-7);
+    }
+  }
+  // The staged plan: R0, then one growing sphere per limb (e fixed), to the noise-free floor.
+  ExperimentOptions options;
+  options.levels = 4;
+  options.range = 0.04;
+  options.perturb = 1e-3;
+  options.seed = 3;
+  const SimulatedExperiment experiment = SimulateExperiment(nominal, options);
+  REQUIRE(experiment.skipped == 0);
+  const Calibration calibration = Calibrate(
+      nominal, std::make_shared<MeasurementSet>(experiment.identify), GaussNewtonOptimizer());
+  REQUIRE(calibration.result.stages.size() == 2);
+  CHECK(calibration.result.stages[1].parts.size() == 3);
+  const ValidationReport report = ValidateModel(*calibration.identified, experiment.validate);
+  CHECK(report.fk_failures == 0);
+  CHECK(report.position->max <= 1e-9);
+}
