@@ -20,6 +20,8 @@ add_executable(pkmcal
   report_command.cpp
   predict_command.cpp
   report_covariance.cpp
+  plan_poses_command.cpp
+  progress.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader

@@ -14,6 +14,7 @@
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/optimizer_registry.h"
 #include "pkmcal/framework/pose_error.h"
+#include "progress.h"
 #include "run_meter.h"
 
 namespace pkmcal::app {
@@ -135,7 +136,9 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
     runs[k].failure.clear();  // a failure is timed (and reported) in the first round
   }
   RoundOrder order(cases.size());
+  Progress progress("pkmcal bench");  // on a terminal only, drawn between the timed runs
   for (int round = 0; round < options.repeat; ++round) {
+    progress.Update("round", round, options.repeat);
     for (const size_t k : order.Next()) {
       CaseRuns& run = runs[k];
       if (!run.failure.empty()) continue;
@@ -144,6 +147,7 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
       run.costs.push_back(meter.Stop());
     }
   }
+  progress.Clear();
   for (size_t k = 0; k < cases.size(); ++k) {
     const Case& c = cases[k];
     const std::unique_ptr<Optimizer>& optimizer = runs[k].optimizer;

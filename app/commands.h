@@ -38,6 +38,17 @@ struct PredictOptions {
 };
 int RunPredict(const MechanismRegistry& registry, const PredictOptions& options);
 
+struct PlanPosesOptions {
+  std::string model, out, candidates;  // candidates: an inputs file instead of the range
+  int count = 0;
+  double range = -1.0;  // < 0: the mechanism's default
+  int levels = 0;       // candidate grid levels per input; 0: the default
+  double sigma = 1e-5;  // noise per reflector coordinate (m) of the prediction
+  unsigned long long seed = 1;
+  bool seed_only = false, json = false;
+};
+int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& options);
+
 }  // namespace pkmcal::app
 
 namespace pkmcal::app {

@@ -96,6 +96,41 @@ int main(int argc, char** argv) {
       ->needs("--json");
   predict_cmd->callback([&] { run = [&](const auto& r) { return app::RunPredict(r, predict); }; });
 
+  app::PlanPosesOptions plan;
+  CLI::App* plan_cmd = app.add_subcommand(
+      "plan-poses", "The N configurations to measure that determine the calibration best");
+  plan_cmd->add_option("--model", plan.model, "Model file (JSON)")->required();
+  plan_cmd->add_option("--count", plan.count, "Rows to choose")
+      ->check(app::WholeNumberIn(0, 1000000))
+      ->required();
+  plan_cmd->add_option("--out", plan.out, "Inputs file to write (CSV: id, q1..qN)")->required();
+  CLI::Option* plan_range =
+      plan_cmd
+          ->add_option("--range", plan.range,
+                       "Candidates over [-A, A] per input (m or rad; default: the mechanism's)")
+          ->check(app::NonNegativeNumber());
+  CLI::Option* plan_levels =
+      plan_cmd
+          ->add_option("--levels", plan.levels,
+                       "Candidate grid levels per input (default: at most 9, 1000 rows)")
+          ->check(app::WholeNumberIn(2, 1000));
+  plan_cmd
+      ->add_option("--candidates", plan.candidates,
+                   "Choose among the rows of this inputs file instead of a grid")
+      ->excludes(plan_range)
+      ->excludes(plan_levels);
+  plan_cmd
+      ->add_option("--sigma", plan.sigma,
+                   "Noise per reflector coordinate (m) for the predicted accuracy")
+      ->check(app::NonNegativeNumber())
+      ->capture_default_str();
+  plan_cmd->add_option("--seed", plan.seed, "Seed of the search and of the noise draw")
+      ->check(app::WholeNumberIn(0, std::numeric_limits<unsigned long long>::max()))
+      ->capture_default_str();
+  plan_cmd->add_flag("--seed-only", plan.seed_only, "Plan for the staged steps alone");
+  plan_cmd->add_flag("--json", plan.json, "One JSON object on stdout");
+  plan_cmd->callback([&] { run = [&](const auto& r) { return app::RunPlanPoses(r, plan); }; });
+
   app::ForwardOptions forward;
   CLI::App* fk_cmd = app.add_subcommand("fk", "Forward kinematics: the pose at given inputs");
   fk_cmd->add_option("--model", forward.model, "Model file (JSON)")->required();

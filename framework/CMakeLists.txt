@@ -27,6 +27,7 @@ add_library(pkmcal_framework
   src/calibration_plan.cpp
   src/parameter_covariance.cpp
   src/pose_uncertainty.cpp
+  src/pose_selection.cpp
   src/block_choices.cpp
   src/fit_record.cpp
   src/fit_verdict.cpp

@@ -40,6 +40,7 @@ add_executable(pkmcal_tests
   framework/optimizer_conformance_test.cpp
   framework/optimizer_control_flow_test.cpp
   framework/robust_loss_test.cpp
+  framework/pose_selection_test.cpp
   constraints/constraint_conformance_test.cpp
   mechanisms/prs3_kinematics_test.cpp
   mechanisms/prs3_validation_test.cpp
@@ -57,6 +58,8 @@ add_executable(pkmcal_tests
   ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
   app/svg_writer_test.cpp
   ${PROJECT_SOURCE_DIR}/app/svg_writer.cpp
+  app/progress_test.cpp
+  ${PROJECT_SOURCE_DIR}/app/progress.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
@@ -70,6 +73,7 @@ catch_discover_tests(pkmcal_tests)
 # The predicted pose error against a Monte Carlo with known truth (docs/uncertainty.md): its
 # own executable, so it runs in parallel with the rest and builds alone.
 add_executable(pkmcal_uncertainty_tests mechanisms/pose_uncertainty_test.cpp
+  mechanisms/pose_planning_test.cpp
   framework/parameter_covariance_test.cpp
   support/test_machines.cpp)
 target_include_directories(pkmcal_uncertainty_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -109,6 +113,12 @@ foreach(mechanism 3-PRS 3-RPS 6-UPS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_test.sh $<TARGET_FILE:pkmcal> ${mechanism})
   set_tests_properties(cli.report.${mechanism} PROPERTIES LABELS cli)
 endforeach()
+# `pkmcal plan-poses` (docs/pose-planning.md): the chosen inputs file, the prediction beside
+# the grid, --candidates, bad input.
+add_test(NAME cli.plan_poses
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/plan_poses_test.sh $<TARGET_FILE:pkmcal>
+          $<TARGET_FILE:pkmcal_test_plugin_6pus>)
+set_tests_properties(cli.plan_poses PROPERTIES LABELS cli)
 # ik --independent, plugins --json independent_coordinates (the deltas).
 add_test(NAME cli.independent
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/independent_test.sh $<TARGET_FILE:pkmcal>)

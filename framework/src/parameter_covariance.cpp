@@ -39,7 +39,7 @@ struct Solved {
   bool usable = false;
 };
 
-Solved Linearise(const SubProblem& part) {
+Solved Linearise(const SubProblem& part, double given_variance) {
   Solved solved;
   solved.part = &part;
   const LeastSquaresProblem& problem = *part.problem;
@@ -62,7 +62,7 @@ Solved Linearise(const SubProblem& part) {
   if (llt.info() != Eigen::Success) return solved;
   solved.normal_inverse =
       inv.asDiagonal() * llt.solve(Eigen::MatrixXd::Identity(n, n)) * inv.asDiagonal();
-  const double variance = r.squaredNorm() / (m - n);
+  const double variance = given_variance >= 0.0 ? given_variance : r.squaredNorm() / (m - n);
   const Eigen::LLT<Eigen::MatrixXd> own(variance * solved.normal_inverse);
   solved.own =
       own.info() == Eigen::Success ? Eigen::MatrixXd(own.matrixL()) : Eigen::MatrixXd::Zero(n, n);
@@ -100,7 +100,8 @@ Eigen::VectorXd Difference(const std::vector<Eigen::VectorXd>& plus,
 }  // namespace
 
 void CovarianceTracker::AddStage(const Stage& stage, const ParameterStore& before,
-                                 const std::vector<SubProblem>& parts) {
+                                 const std::vector<SubProblem>& parts,
+                                 const std::vector<double>& variances) {
   // The earlier estimates this stage reads: their stacked factor F_P.
   std::vector<std::string> inherited;
   int inherited_rows = 0;
@@ -129,8 +130,9 @@ void CovarianceTracker::AddStage(const Stage& stage, const ParameterStore& befor
   }
   std::vector<Solved> solved;
   int own_sources = 0;
-  for (const SubProblem& part : parts) {
-    solved.push_back(Linearise(part));
+  for (size_t l = 0; l < parts.size(); ++l) {
+    const SubProblem& part = parts[l];
+    solved.push_back(Linearise(part, l < variances.size() ? variances[l] : -1.0));
     if (solved.back().usable) own_sources += part.problem->TangentSize();
   }
   const int total = sources_ + own_sources;

@@ -35,8 +35,11 @@ class CovarianceTracker {
   /// After a stage's sub-problems are solved, before their write-back: the stage, the plan's
   /// parameters it was built from, and every part's problem at its solution. Parts with
   /// nothing free, or whose normal matrix is singular, add no sources of their own.
+  /// `variances` (optional, one per part; a negative entry: not given) replaces a part's
+  /// residual variance s^2, otherwise estimated from its residuals: a known noise model
+  /// (pose planning predicts from noise-free data, pose_selection.h).
   void AddStage(const Stage& stage, const ParameterStore& before,
-                const std::vector<SubProblem>& parts);
+                const std::vector<SubProblem>& parts, const std::vector<double>& variances = {});
   ParameterCovariance Result() const;
 
  private:
