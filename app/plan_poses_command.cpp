@@ -29,6 +29,7 @@ int DefaultCandidateLevels(int actuators) {
 }
 
 struct DesignSummary {
+  std::string source = "d-optimal";  // how the set was found
   bool determined = false;
   std::string undetermined;  // the part it does not determine, if any
   int rows = 0;
@@ -59,7 +60,7 @@ nlohmann::json PlanStatisticsJson(const ErrorStatistics& s) {
 }
 
 nlohmann::json SummaryJson(const DesignSummary& s) {
-  nlohmann::json out = {{"rows", s.rows}, {"determined", s.determined}};
+  nlohmann::json out = {{"rows", s.rows}, {"source", s.source}, {"determined", s.determined}};
   if (!s.determined) {
     out["undetermined"] = s.undetermined;
     out["position_sigma_m"] = out["orientation_sigma_rad"] = nullptr;
@@ -161,7 +162,7 @@ int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& opti
   selection.progress = [&](const std::string& phase, int done, int total) {
     progress.Update(phase, done, total);
   };
-  const std::vector<int> chosen = SelectDOptimal(design, options.count, random, selection);
+  std::vector<int> chosen = SelectDOptimal(design, options.count, random, selection);
   std::string undetermined;
   if (!DesignDetermines(design, chosen, &undetermined)) {
     throw Error(
@@ -193,8 +194,15 @@ int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& opti
     summary.rows = static_cast<int>(rows.size());
     return summary;
   };
-  const DesignSummary chosen_summary = predict(chosen, "predicting the chosen set");
-  const DesignSummary grid_summary = predict(grid, "predicting the grid");
+  DesignSummary chosen_summary = predict(chosen, "predicting the chosen set");
+  // The regular grid is written instead where the prediction says it calibrates more
+  // accurately (the 3-PRS seed plan: docs/pose-planning.md).
+  DesignSummary grid_summary = predict(grid, "predicting the grid");
+  grid_summary.source = "grid";
+  if (grid_summary.determined && grid_summary.position.rms < chosen_summary.position.rms) {
+    chosen = grid;
+    chosen_summary = grid_summary;
+  }
   progress.Clear();
   if (chosen_summary.poses == chosen_summary.fk_failures) {
     throw Error(
@@ -214,9 +222,9 @@ int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& opti
                   "D-optimal per sub-problem, seed {}",
                   options.count, mechanism.name(), plan_name,
                   Printable(options.model, options.model.size()), source, screened, options.seed),
-      fmt::format("predicted position sigma rms {:.4g} m over the {} usable candidates (regular "
-                  "grid of the same size: {}), noise {} m per reflector coordinate",
-                  chosen_summary.position.rms, usable.size(),
+      fmt::format("{} set; predicted position sigma rms {:.4g} m over the {} usable candidates "
+                  "(regular grid of the same size: {}), noise {} m per reflector coordinate",
+                  chosen_summary.source, chosen_summary.position.rms, usable.size(),
                   grid_summary.determined ? fmt::format("{:.4g} m", grid_summary.position.rms)
                                           : std::string("does not determine the plan"),
                   options.sigma)};
@@ -244,6 +252,11 @@ int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& opti
   };
   line("chosen", chosen_summary);
   line("grid", grid_summary);
+  if (chosen_summary.source == "grid") {
+    fmt::print(
+        "the regular grid is predicted no less accurate than the D-optimal set: it is "
+        "the one written\n");
+  }
   return 0;
 }
 

@@ -6,10 +6,10 @@
 #
 # What is checked without pkmcal's code under test: the written file is an inputs file of
 # --count distinct rows taken from the candidates (parsed here), every row within the range;
-# --json's objects have predict's summary shape; the chosen set's predicted error is no worse
-# than the grid's (the search starts from nothing and only raises the criterion, so a
-# chosen set worse than a grid would be a fault of the search or of the prediction) and
-# scales with --sigma (the covariance is linear in the noise variance).
+# --json's objects have predict's summary shape; the D-optimal set predicts better than the
+# grid where that was measured (3-PRS whole plan, 6-UPS), the grid is kept where it predicts
+# better (3-PRS --seed-only); the prediction scales with --sigma (the covariance is linear in
+# the noise variance).
 
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 # shellcheck source=lib.sh
@@ -65,9 +65,21 @@ for key in ("chosen", "grid"):
             finite(s[q][stat], key + " " + q + " " + stat)
         assert 0 < s[q]["mean"] <= s[q]["rms"] <= s[q]["max"], (key, q, s[q])
     assert s["poses"] == 729 and s["fk_failures"] == 0, s
-assert j["chosen"]["position_sigma_m"]["rms"] <= j["grid"]["position_sigma_m"]["rms"], j
-assert j["chosen"]["d_criterion"] >= j["grid"]["d_criterion"], j
-'; then pass "3-PRS chosen predicts no worse than the 3x3x3 grid"; else fail "3-PRS json" "see above"; fi
+# Measured: 0.95 (docs/pose-planning.md); the D-optimal set itself, not the grid fallback.
+assert j["chosen"]["source"] == "d-optimal" and j["grid"]["source"] == "grid", j
+assert j["chosen"]["position_sigma_m"]["rms"] < 0.97 * j["grid"]["position_sigma_m"]["rms"], j
+assert j["chosen"]["d_criterion"] > j["grid"]["d_criterion"], j
+'; then pass "3-PRS chosen predicts better than the 3x3x3 grid"; else fail "3-PRS json" "see above"; fi
+
+# --seed-only on the 3-PRS: the D-optimal set predicts 4 % worse in position than the grid
+# (docs/pose-planning.md), so the grid is what is written, and said so.
+run "$PKMCAL" plan-poses --model 3-PRS.json --count 27 --out qs.csv --json --seed-only
+cp "$OUT" prs_seed.json
+if [ "$STATUS" -eq 0 ] && json_holds prs_seed.json '
+assert j["chosen"]["source"] == "grid", j
+assert j["chosen"]["position_sigma_m"] == j["grid"]["position_sigma_m"], j
+' && [ "$(grep -vc '^#' qs.csv)" -eq 28 ]; then pass "3-PRS --seed-only: the grid kept where it predicts better"; else
+  fail "3-PRS --seed-only" "status $STATUS: $(stderr_text)"; fi
 
 # Linear in sigma: 4x the noise, 4x the predicted sigma (same seed, same search).
 run "$PKMCAL" plan-poses --model 3-PRS.json --count 27 --out q4.csv --json --sigma 4e-5
@@ -103,9 +115,11 @@ run "$PKMCAL" plan-poses --model 6-UPS.json --count 40 --out u.csv --json
 cp "$OUT" ups.json
 if [ "$STATUS" -eq 0 ] && json_holds ups.json '
 assert j["chosen"]["rows"] == 40 and j["chosen"]["poses"] == 729, j
-assert j["chosen"]["position_sigma_m"]["rms"] <= j["grid"]["position_sigma_m"]["rms"], j
-assert j["chosen"]["orientation_sigma_rad"]["rms"] <= j["grid"]["orientation_sigma_rad"]["rms"], j
-'; then pass "6-UPS: chosen no worse than the grid"; else fail "6-UPS" "status $STATUS: $(stderr_text)"; fi
+# Measured: 0.70 in position and orientation (docs/pose-planning.md).
+assert j["chosen"]["source"] == "d-optimal", j
+assert j["chosen"]["position_sigma_m"]["rms"] < 0.8 * j["grid"]["position_sigma_m"]["rms"], j
+assert j["chosen"]["orientation_sigma_rad"]["rms"] < 0.8 * j["grid"]["orientation_sigma_rad"]["rms"], j
+'; then pass "6-UPS: chosen predicts better than the grid"; else fail "6-UPS" "status $STATUS: $(stderr_text)"; fi
 
 # A mechanism from a plugin (the out-of-tree 6-PUS), through the same generic interfaces.
 if [ -n "$PLUGIN" ]; then
