@@ -21,6 +21,8 @@ add_executable(pkmcal
   predict_command.cpp
   report_covariance.cpp
   check_plugin_command.cpp
+  plan_poses_command.cpp
+  progress.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader
