@@ -17,7 +17,7 @@ int RunValidate(const MechanismRegistry& registry, const ValidateOptions& option
   const ValidationReport report = ValidateModel(*model.mechanism, data);
 
   if (options.json) {
-    fmt::print("{}\n", OutputJson(ValidationJson(report, options.rows), 2));
+    WriteValidationJson(report, options.rows, stdout);
   } else {
     fmt::print("model {} ({}) on {}: {} poses, {} forward-kinematics failures\n", options.model,
                model.mechanism->name(), options.data, report.poses, report.fk_failures);

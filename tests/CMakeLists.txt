@@ -20,6 +20,7 @@ add_executable(pkmcal_tests
   framework/measurement_csv_test.cpp
   framework/measurement_csv_benchmark_test.cpp
   framework/line_scanner_test.cpp
+  framework/decimal_number_test.cpp
   framework/measurement_import_test.cpp
   framework/model_file_test.cpp
   framework/mutation_gap_test.cpp
@@ -57,6 +58,8 @@ add_executable(pkmcal_tests
   ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
   app/svg_writer_test.cpp
   ${PROJECT_SOURCE_DIR}/app/svg_writer.cpp
+  app/validation_output_test.cpp
+  ${PROJECT_SOURCE_DIR}/app/validation_output.cpp
 )
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
@@ -64,7 +67,7 @@ pkmcal_precompile_headers(pkmcal_tests TESTS)
 target_link_libraries(pkmcal_tests PRIVATE
   pkmcal_catch_main pkmcal::framework pkmcal::constraints pkmcal::mechanism_prs3
   pkmcal::mechanism_rps3 pkmcal::mechanism_ups6 pkmcal::mechanisms pkmcal::nlopt
-  fmt::fmt pkmcal_warnings)
+  fmt::fmt nlohmann_json::nlohmann_json pkmcal_warnings)
 catch_discover_tests(pkmcal_tests)
 
 # The predicted pose error against a Monte Carlo with known truth (docs/uncertainty.md): its

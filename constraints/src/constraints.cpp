@@ -29,14 +29,14 @@ void CheckSizes(const char* constraint, size_t measurements, size_t inputs) {
 
 }  // namespace
 
-PointOnSlidingSphere::PointOnSlidingSphere(std::vector<Pose> platform_poses,
-                                           std::vector<double> inputs, bool with_gain)
+PointOnSlidingSphere::PointOnSlidingSphere(PoseSeries platform_poses, std::vector<double> inputs,
+                                           bool with_gain)
     : ActuatedConstraint(std::move(inputs), with_gain), poses_(std::move(platform_poses)) {
   CheckSizes(Name().c_str(), poses_.size(), this->inputs().size());
 }
 
-PointOnGrowingSphere::PointOnGrowingSphere(std::vector<Pose> platform_poses,
-                                           std::vector<double> inputs, bool with_gain)
+PointOnGrowingSphere::PointOnGrowingSphere(PoseSeries platform_poses, std::vector<double> inputs,
+                                           bool with_gain)
     : ActuatedConstraint(std::move(inputs), with_gain), poses_(std::move(platform_poses)) {
   CheckSizes(Name().c_str(), poses_.size(), this->inputs().size());
 }

@@ -22,8 +22,8 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
 
 }  // namespace
 
-PointOnSwingingSphere::PointOnSwingingSphere(std::vector<Pose> platform_poses,
-                                             std::vector<double> inputs, bool with_gain)
+PointOnSwingingSphere::PointOnSwingingSphere(PoseSeries platform_poses, std::vector<double> inputs,
+                                             bool with_gain)
     : ActuatedConstraint(std::move(inputs), with_gain), poses_(std::move(platform_poses)) {
   if (poses_.size() != this->inputs().size()) {
     throw Error(

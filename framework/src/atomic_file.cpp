@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <climits>
@@ -246,14 +247,27 @@ void SyncFolder(const fs::path& folder) {
 
 }  // namespace
 
-std::string ReadTextFile(const std::string& path) {
+namespace {
+
+InputError TooLarge(const std::string& path) {
+  return InputError(
+      FormatLocation(path, 0, 0) +
+      fmt::format("cannot read: larger than the input limit of {} bytes (1 GiB)", kMaxInputBytes));
+}
+
+// Opens an input as ReadTextFile describes: a regular file or a pipe, at most kMaxInputBytes
+// (for a regular file, checked here from its size). Returns the descriptor; `size` gets the
+// regular file's size, or 0 for a pipe.
+int OpenInput(const std::string& path, std::uint64_t* size) {
   const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) {
     throw InputError(FormatLocation(path, 0, 0) + "cannot read: " + ErrnoText(errno));
   }
   struct Closer {
     int fd;
-    ~Closer() { close(fd); }
+    ~Closer() {
+      if (fd >= 0) close(fd);
+    }
   } closer{fd};
   struct stat status {};
   if (fstat(fd, &status) != 0) {
@@ -267,28 +281,81 @@ std::string ReadTextFile(const std::string& path) {
                      fmt::format("cannot read: is {} (inputs are regular files or pipes)",
                                  FileKind(status.st_mode)));
   }
-  const auto too_large = [&] {
-    return InputError(FormatLocation(path, 0, 0) +
-                      fmt::format("cannot read: larger than the input limit of {} bytes (1 GiB)",
-                                  kMaxInputBytes));
-  };
-  if (S_ISREG(status.st_mode) && static_cast<std::uint64_t>(status.st_size) > kMaxInputBytes) {
-    throw too_large();
+  *size = S_ISREG(status.st_mode) ? static_cast<std::uint64_t>(status.st_size) : 0;
+  if (*size > kMaxInputBytes) throw TooLarge(path);
+  closer.fd = -1;
+  return fd;
+}
+
+// Reads what `fd` gives into `buffer` (at most `room` bytes); 0 at the end. Throws on errors.
+size_t ReadSome(int fd, const std::string& path, char* buffer, size_t room) {
+  while (true) {
+    const ssize_t n = read(fd, buffer, room);
+    if (n >= 0) return static_cast<size_t>(n);
+    if (errno == EINTR) continue;
+    throw InputError(FormatLocation(path, 0, 0) + "read error: " + ErrnoText(errno));
   }
+}
+
+}  // namespace
+
+std::string ReadTextFile(const std::string& path) {
+  std::uint64_t size = 0;
+  const int fd = OpenInput(path, &size);
+  struct Closer {
+    int fd;
+    ~Closer() { close(fd); }
+  } closer{fd};
   std::string text;
-  if (S_ISREG(status.st_mode)) text.reserve(static_cast<size_t>(status.st_size));
+  text.reserve(static_cast<size_t>(size));
   char buffer[1 << 16];
   while (true) {
-    const ssize_t n = read(fd, buffer, sizeof buffer);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw InputError(FormatLocation(path, 0, 0) + "read error: " + ErrnoText(errno));
-    }
+    const size_t n = ReadSome(fd, path, buffer, sizeof buffer);
     if (n == 0) break;
-    if (text.size() + static_cast<size_t>(n) > kMaxInputBytes) throw too_large();
-    text.append(buffer, static_cast<size_t>(n));
+    if (text.size() + n > kMaxInputBytes) throw TooLarge(path);
+    text.append(buffer, n);
   }
   return text;
+}
+
+TextFilePieces::TextFilePieces(const std::string& path, size_t piece_bytes)
+    : path_(path), buffer_(std::max<size_t>(piece_bytes, 1), '\0') {
+  fd_ = OpenInput(path, &size_);
+}
+
+TextFilePieces::~TextFilePieces() { close(fd_); }
+
+bool TextFilePieces::Next(std::string_view* piece) {
+  // The bytes after the last piece's line end move to the front of the buffer.
+  if (handed_ > 0) {
+    std::memmove(buffer_.data(), buffer_.data() + handed_, held_ - handed_);
+    held_ -= handed_;
+    handed_ = 0;
+  }
+  while (true) {
+    // A line longer than the buffer grows it (a file's one line can be the whole file).
+    if (held_ == buffer_.size()) buffer_.resize(2 * buffer_.size());
+    const size_t searched = held_;
+    const size_t n =
+        at_end_ ? 0 : ReadSome(fd_, path_, buffer_.data() + held_, buffer_.size() - held_);
+    if (n == 0) {
+      at_end_ = true;
+      if (held_ == 0) return false;
+      *piece = std::string_view(buffer_.data(), held_);
+      handed_ = held_;
+      return true;
+    }
+    total_ += n;
+    if (total_ > kMaxInputBytes) throw TooLarge(path_);
+    held_ += n;
+    const std::string_view fresh(buffer_.data() + searched, held_ - searched);
+    const size_t newline = fresh.rfind('\n');
+    if (newline != std::string_view::npos) {
+      handed_ = searched + newline + 1;
+      *piece = std::string_view(buffer_.data(), handed_);
+      return true;
+    }
+  }
 }
 
 void CheckOutputs(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {

@@ -12,6 +12,7 @@
 #include <string_view>
 
 #include "pkmcal/framework/atomic_file.h"
+#include "pkmcal/framework/decimal_number.h"
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/line_scanner.h"
 #include "pkmcal/framework/rotation.h"
@@ -50,41 +51,61 @@ size_t MostRows(std::string_view text, size_t fields) {
 class Parser {
  public:
   Parser(const std::string& source, int num_actuators)
-      : source_(source), num_actuators_(num_actuators) {}
+      : source_(source), num_actuators_(num_actuators) {
+    set_.source = source;
+  }
 
   [[noreturn]] void Fail(std::int64_t line, std::int64_t column, const std::string& what) const {
     throw InputError(FormatLocation(source_, line, column) + what);
   }
 
-  MeasurementSet Parse(std::string_view text) {
-    MeasurementSet set;
-    set.source = source_;
-    LineScanner lines(text);
+  // Reads the lines of `piece`, a whole text or a piece of one that ends at a line end
+  // (TextFilePieces), numbered on from the pieces before it. `total_bytes` is the size of
+  // the whole text if known (0 if not), to reserve the rows once the header is read.
+  void Feed(std::string_view piece, std::uint64_t total_bytes) {
+    LineScanner lines(piece, lines_before_, lines_before_ == 0 && !fed_);
+    fed_ = true;
     TextLine line;
-    bool have_header = false;
-    while (!have_header && lines.Next(&line)) {
-      if (!IsContent(line.text)) continue;
-      ReadHeader(line.text, line.number, &set.form);
-      have_header = true;
-    }
-    if (!have_header) Fail(0, 0, "no header line (the file is empty or only comments)");
-    // The rows are counted first, so that they are stored once, without regrowing the vector.
-    // A reservation the machine refuses (a large file of junk lines) is no error: the rows
-    // then grow as they are read, and the first bad line is refused as usual.
-    try {
-      set.rows.reserve(MostRows(text, header_.size()));
-    } catch (const std::bad_alloc&) {
-    }
     while (lines.Next(&line)) {
       if (!IsContent(line.text)) continue;
-      Measurement& m = set.rows.emplace_back();
-      ReadRow(line.text, line.number, set.rows.size(), set.form, &m);
+      if (!have_header_) {
+        ReadHeader(line.text, line.number, &set_.form);
+        have_header_ = true;
+        Reserve(piece, total_bytes);
+        continue;
+      }
+      Measurement& m = set_.rows.emplace_back();
+      ReadRow(line.text, line.number, set_.rows.size(), set_.form, &m);
     }
-    if (set.rows.empty()) Fail(0, 0, "no data rows after the header");
-    return set;
+    lines_before_ = lines.number();
+  }
+
+  MeasurementSet Finish() {
+    if (!have_header_) Fail(0, 0, "no header line (the file is empty or only comments)");
+    if (set_.rows.empty()) Fail(0, 0, "no data rows after the header");
+    return std::move(set_);
   }
 
  private:
+  // The rows are counted (in the whole text) or estimated (from the piece, scaled to the
+  // file's size, with a quarter to spare) first, so that they are stored once, without
+  // regrowing the vector; an estimate that falls short lets it grow. A reservation the
+  // machine refuses (a large file of junk lines) is no error: the rows then grow as they are
+  // read, and the first bad line is refused as usual. Reserved and untouched memory is not
+  // resident.
+  void Reserve(std::string_view piece, std::uint64_t total_bytes) {
+    size_t rows = MostRows(piece, header_.size());
+    if (total_bytes > piece.size() && !piece.empty()) {
+      const double scale = static_cast<double>(total_bytes) / static_cast<double>(piece.size());
+      const size_t bound = static_cast<size_t>(total_bytes / (2 * header_.size())) + 1;
+      rows = std::min(bound, static_cast<size_t>(1.25 * scale * static_cast<double>(rows)) + 16);
+    }
+    try {
+      set_.rows.reserve(rows);
+    } catch (const std::bad_alloc&) {
+    }
+  }
+
   void ReadHeader(std::string_view line, std::int64_t line_number, MeasurementForm* form) {
     SplitCsvFields(line, &header_);
     std::map<std::string, int> known;  // column name -> role index
@@ -155,6 +176,10 @@ class Parser {
   // The value `k` (an index into names_ and field_of_) of the row split into fields_.
   double Number(size_t k, std::int64_t line_number) const {
     const CsvField& f = fields_[field_of_[k]];
+    double value = 0.0;
+    // A plain decimal is read by the fast path, which gives from_chars's double or declines
+    // (and is never out of range or non-finite); the rest, errors included, as before.
+    if (ParsePlainDecimal(f.text, &value)) return value;
     const std::string& name = names_[k];
     if (f.text.empty()) Fail(line_number, f.column, fmt::format("column '{}': empty value", name));
     std::string_view digits = f.text;
@@ -163,7 +188,6 @@ class Parser {
     if (digits.front() == '+') digits.remove_prefix(1);
     const bool second_sign = !digits.empty() && (digits.front() == '+' || digits.front() == '-') &&
                              f.text.front() == '+';
-    double value = 0.0;
     const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
     if (second_sign || ec != std::errc() || end != digits.data() + digits.size()) {
       if (ec == std::errc::result_out_of_range) {
@@ -253,6 +277,9 @@ class Parser {
 
   std::string source_;
   int num_actuators_;
+  MeasurementSet set_;
+  bool have_header_ = false, fed_ = false;
+  std::int64_t lines_before_ = 0;  // lines of the pieces fed so far
   std::vector<CsvField> header_;
   std::optional<size_t> id_field_;  // the id's field, if the header has one
   std::vector<std::string> names_;  // each value's column: q1..qN, then the pose's or points'
@@ -265,11 +292,18 @@ class Parser {
 
 MeasurementSet ParseMeasurementCsv(const std::string& text, const std::string& source,
                                    int num_actuators) {
-  return Parser(source, num_actuators).Parse(text);
+  Parser parser(source, num_actuators);
+  parser.Feed(text, text.size());
+  return parser.Finish();
 }
 
 MeasurementSet ReadMeasurementCsv(const std::string& path, int num_actuators) {
-  return ParseMeasurementCsv(ReadTextFile(path), path, num_actuators);
+  // In pieces of 1 MiB: the reader holds one piece and the rows, not the whole text.
+  Parser parser(path, num_actuators);
+  TextFilePieces file(path);
+  std::string_view piece;
+  while (file.Next(&piece)) parser.Feed(piece, file.size());
+  return parser.Finish();
 }
 
 std::string FormatMeasurementCsv(const MeasurementSet& set,

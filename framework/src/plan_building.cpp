@@ -25,12 +25,7 @@ std::vector<std::string> ChainBlockNames(std::string_view chain, int chains,
   return names;
 }
 
-std::vector<Pose> MeasuredPoses(const MeasurementSet& data) {
-  std::vector<Pose> poses;
-  poses.reserve(data.rows.size());
-  for (const Measurement& m : data.rows) poses.push_back(m.pose);
-  return poses;
-}
+PoseSeries MeasuredPoses(const MeasurementSet& data) { return PoseSeries::ViewOf(data.rows); }
 
 std::vector<double> ActuatorInputs(const MeasurementSet& data, int actuator) {
   std::vector<double> inputs;

@@ -28,9 +28,23 @@ TEST_CASE("MeasuredPoses and ActuatorInputs: the columns of the data, in row ord
     m.pose.position = Eigen::Vector3d(k, 2.0 * k, 3.0 * k);
     data.rows.push_back(m);
   }
-  const std::vector<Pose> poses = MeasuredPoses(data);
+  const PoseSeries poses = MeasuredPoses(data);
   REQUIRE(poses.size() == 3);
   CHECK(poses[2].position == Eigen::Vector3d(2.0, 4.0, 6.0));
+  // A view of the rows, not a copy: the constraints of every limb share one set of poses.
+  for (size_t k = 0; k < 3; ++k) CHECK(&poses[k] == &data.rows[k].pose);
+  size_t visited = 0;
+  for (const Pose& pose : poses) CHECK(&pose == &data.rows[visited++].pose);
+  CHECK(visited == 3);
+  // A series of its own poses keeps them when the vector it came from is gone.
+  PoseSeries own;
+  {
+    std::vector<Pose> poses_of_own(2);
+    poses_of_own[1].position = Eigen::Vector3d(7.0, 8.0, 9.0);
+    own = poses_of_own;
+  }
+  REQUIRE(own.size() == 2);
+  CHECK(own[1].position == Eigen::Vector3d(7.0, 8.0, 9.0));
   CHECK(ActuatorInputs(data, 1) == std::vector<double>{0.0, 0.01, 0.02});
   CHECK(ActuatorInputs(data, 2) == std::vector<double>{-0.0, -0.02, -0.04});
 }

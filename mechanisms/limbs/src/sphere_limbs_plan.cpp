@@ -53,6 +53,7 @@ SubProblem OrientationProblem(const ParameterStore& parameters, const Measuremen
   part.blocks->Add(parameters.Get(kRotationBlock));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
   std::vector<Eigen::Matrix3d> rotations;
+  rotations.reserve(data.rows.size());
   for (const Pose& pose : MeasuredPoses(data)) rotations.push_back(pose.rotation);
   part.problem->AddTermOnBlocks(std::make_shared<ConstantOrientation>(std::move(rotations)),
                                 BlocksNamed(*part.blocks, {kRotationBlock}));
@@ -79,8 +80,9 @@ SubProblem LimbProblem(CentrePath path, const ParameterStore& parameters,
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
   // The poses as the platform's constant orientation makes them: (R0, p_j).
   const Eigen::Matrix3d R0 = RotationValue(parameters);
-  std::vector<Pose> poses = MeasuredPoses(data);
-  for (Pose& pose : poses) pose.rotation = R0;
+  std::vector<Pose> poses;
+  poses.reserve(data.rows.size());
+  for (const Measurement& m : data.rows) poses.push_back({R0, m.pose.position});
   const ActuatorInput input = TakeActuatorInput(part, parameters, data, "limb", limb, options);
   std::vector<std::string> blocks = {e};
   blocks.insert(blocks.end(), solved.begin(), solved.end());

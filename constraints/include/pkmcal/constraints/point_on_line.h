@@ -10,14 +10,15 @@
 
 #include "pkmcal/framework/constraint.h"
 #include "pkmcal/framework/pose.h"
+#include "pkmcal/framework/pose_series.h"
 
 namespace pkmcal {
 
 class PointOnLine final : public Constraint {
  public:
-  explicit PointOnLine(const Pose& platform_pose) : poses_{platform_pose} {}
+  explicit PointOnLine(const Pose& platform_pose) : poses_(std::vector<Pose>{platform_pose}) {}
   /// Three residuals per measured pose.
-  explicit PointOnLine(std::vector<Pose> platform_poses) : poses_(std::move(platform_poses)) {}
+  explicit PointOnLine(PoseSeries platform_poses) : poses_(std::move(platform_poses)) {}
   std::string Name() const override { return "point-on-line"; }
   int NumResiduals() const override { return 3 * static_cast<int>(poses_.size()); }
   std::vector<int> BlockSizes() const override { return {3, 3, 3}; }
@@ -26,7 +27,7 @@ class PointOnLine final : public Constraint {
                 double* const* jacobians) const override;
 
  private:
-  std::vector<Pose> poses_;
+  PoseSeries poses_;
 };
 
 }  // namespace pkmcal

@@ -9,6 +9,7 @@
 
 #include "pkmcal/framework/constraint.h"
 #include "pkmcal/framework/pose.h"
+#include "pkmcal/framework/pose_series.h"
 
 namespace pkmcal {
 
@@ -16,8 +17,8 @@ namespace pkmcal {
 /// evaluates it in one call).
 class PointOnPlane final : public Constraint {
  public:
-  explicit PointOnPlane(const Pose& platform_pose) : poses_{platform_pose} {}
-  explicit PointOnPlane(std::vector<Pose> platform_poses) : poses_(std::move(platform_poses)) {}
+  explicit PointOnPlane(const Pose& platform_pose) : poses_(std::vector<Pose>{platform_pose}) {}
+  explicit PointOnPlane(PoseSeries platform_poses) : poses_(std::move(platform_poses)) {}
   std::string Name() const override { return "point-on-plane"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
   std::vector<int> BlockSizes() const override { return {3, 1, 3}; }
@@ -26,7 +27,7 @@ class PointOnPlane final : public Constraint {
                 double* const* jacobians) const override;
 
  private:
-  std::vector<Pose> poses_;
+  PoseSeries poses_;
 };
 
 }  // namespace pkmcal

@@ -20,15 +20,16 @@
 
 #include "pkmcal/framework/actuated_constraint.h"
 #include "pkmcal/framework/pose.h"
+#include "pkmcal/framework/pose_series.h"
 
 namespace pkmcal {
 
 class PointOnSlidingSphere final : public ActuatedConstraint {
  public:
   PointOnSlidingSphere(const Pose& platform_pose, double input)
-      : ActuatedConstraint({input}, false), poses_{platform_pose} {}
+      : ActuatedConstraint({input}, false), poses_(std::vector<Pose>{platform_pose}) {}
   /// One residual per measurement: pose k with input k; `with_gain`: a last block, the gain.
-  PointOnSlidingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs,
+  PointOnSlidingSphere(PoseSeries platform_poses, std::vector<double> inputs,
                        bool with_gain = false);
   std::string Name() const override { return "point-on-sliding-sphere"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
@@ -40,15 +41,15 @@ class PointOnSlidingSphere final : public ActuatedConstraint {
                       double* const* jacobians, double* d_scaled_input) const override;
 
  private:
-  std::vector<Pose> poses_;
+  PoseSeries poses_;
 };
 
 class PointOnGrowingSphere final : public ActuatedConstraint {
  public:
   PointOnGrowingSphere(const Pose& platform_pose, double input)
-      : ActuatedConstraint({input}, false), poses_{platform_pose} {}
+      : ActuatedConstraint({input}, false), poses_(std::vector<Pose>{platform_pose}) {}
   /// One residual per measurement: pose k with input k; `with_gain`: a last block, the gain.
-  PointOnGrowingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs,
+  PointOnGrowingSphere(PoseSeries platform_poses, std::vector<double> inputs,
                        bool with_gain = false);
   std::string Name() const override { return "point-on-growing-sphere"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
@@ -60,7 +61,7 @@ class PointOnGrowingSphere final : public ActuatedConstraint {
                       double* const* jacobians, double* d_scaled_input) const override;
 
  private:
-  std::vector<Pose> poses_;
+  PoseSeries poses_;
 };
 
 }  // namespace pkmcal

@@ -26,12 +26,13 @@
 
 #include "pkmcal/framework/actuated_constraint.h"
 #include "pkmcal/framework/pose.h"
+#include "pkmcal/framework/pose_series.h"
 
 namespace pkmcal {
 
 class PointOnSwingingSphere final : public ActuatedConstraint {
  public:
-  PointOnSwingingSphere(std::vector<Pose> platform_poses, std::vector<double> inputs,
+  PointOnSwingingSphere(PoseSeries platform_poses, std::vector<double> inputs,
                         bool with_gain = false);
   std::string Name() const override { return "point-on-swinging-sphere"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
@@ -43,7 +44,7 @@ class PointOnSwingingSphere final : public ActuatedConstraint {
                       double* const* jacobians, double* d_scaled_input) const override;
 
  private:
-  std::vector<Pose> poses_;
+  PoseSeries poses_;
 };
 
 class CrankPerpendicular final : public Constraint {

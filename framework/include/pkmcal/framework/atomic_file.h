@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace pkmcal {
@@ -22,6 +23,31 @@ inline constexpr std::uint64_t kMaxInputBytes = std::uint64_t{1} << 30;
 /// Reads a whole file; throws InputError "FILE: cannot read: REASON". Regular files and
 /// pipes only (not folders or devices), at most kMaxInputBytes.
 std::string ReadTextFile(const std::string& path);
+
+/// The same file in pieces that end at a line end ('\n'; the last piece: whatever follows
+/// the last one), read into one buffer of `piece_bytes` that grows only for a longer line:
+/// a reader that parses line by line then holds a piece of the file, not all of it. Opening
+/// throws as ReadTextFile does; so do Next's reads.
+class TextFilePieces {
+ public:
+  explicit TextFilePieces(const std::string& path, size_t piece_bytes = size_t{1} << 20);
+  ~TextFilePieces();
+  TextFilePieces(const TextFilePieces&) = delete;
+  TextFilePieces& operator=(const TextFilePieces&) = delete;
+
+  /// The file's size for a regular file, 0 for a pipe.
+  std::uint64_t size() const { return size_; }
+  /// The next piece (valid until the next call), or false at the end.
+  bool Next(std::string_view* piece);
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0, total_ = 0;
+  std::string buffer_;
+  size_t held_ = 0, handed_ = 0;
+  bool at_end_ = false;
+};
 
 /// Checks, before any work, that `outputs` can be written: throws UsageError if two of them
 /// are the same file (the same path after resolving symbolic links, or the same inode), and

@@ -20,9 +20,17 @@ struct TextLine {
 /// last '\n' is a last line if it is not empty. Line numbers are 64-bit: they count any text.
 class LineScanner {
  public:
-  explicit LineScanner(std::string_view text) : rest_(text) {
-    if (rest_.substr(0, 3) == "\xEF\xBB\xBF") rest_.remove_prefix(3);
+  explicit LineScanner(std::string_view text) : LineScanner(text, 0, true) {}
+
+  /// A piece of a longer text that ends at a line end (TextFilePieces): its lines are
+  /// numbered on from `lines_before`, and the byte-order mark is skipped only if `at_start`.
+  LineScanner(std::string_view text, std::int64_t lines_before, bool at_start)
+      : rest_(text), number_(lines_before) {
+    if (at_start && rest_.substr(0, 3) == "\xEF\xBB\xBF") rest_.remove_prefix(3);
   }
+
+  /// The number of the line Next gave last (`lines_before` before the first).
+  std::int64_t number() const { return number_; }
 
   /// The next line, or false past the last one.
   bool Next(TextLine* line) {

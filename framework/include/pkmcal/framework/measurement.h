@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "pkmcal/framework/boxed_optional.h"
 #include "pkmcal/framework/pose.h"
 #include "pkmcal/framework/reflector_frame.h"
 
@@ -21,7 +22,8 @@ struct Measurement {
   std::string id;          ///< the row's id column, or its 1-based data-row number
   Eigen::VectorXd inputs;  ///< actuator inputs q1..qN (metres or radians)
   Pose pose;               ///< measured {T} in {S} (built by Eqs. 22-23 in points form)
-  std::optional<ReflectorPoints> points;  ///< the raw points, in points form
+  /// The raw points, in points form (on the heap: a pose-form row holds one empty pointer).
+  BoxedOptional<ReflectorPoints> points;
   int line = 0;  ///< the row's line in its file (1-based), 0 if not from a file
 };
 

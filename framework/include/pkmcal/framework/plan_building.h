@@ -12,6 +12,7 @@
 #include "pkmcal/framework/measurement.h"
 #include "pkmcal/framework/parameter_block.h"
 #include "pkmcal/framework/pose.h"
+#include "pkmcal/framework/pose_series.h"
 
 namespace pkmcal {
 
@@ -24,8 +25,10 @@ std::string ChainBlockName(std::string_view chain, int number, std::string_view 
 std::vector<std::string> ChainBlockNames(std::string_view chain, int chains,
                                          std::initializer_list<std::string_view> roles);
 
-/// The measured pose of every row, in row order: the data a pose-based constraint takes.
-std::vector<Pose> MeasuredPoses(const MeasurementSet& data);
+/// The measured pose of every row, in row order: the data a pose-based constraint takes. A
+/// view of `data`'s rows, not a copy (every limb's constraints share them): `data` must
+/// outlive the constraints made from it, as the MeasurementSet a plan's stages hold does.
+PoseSeries MeasuredPoses(const MeasurementSet& data);
 
 /// Input `actuator` (numbered from 1) of every row, in row order (m or rad).
 std::vector<double> ActuatorInputs(const MeasurementSet& data, int actuator);
