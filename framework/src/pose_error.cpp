@@ -38,6 +38,11 @@ ValidationReport ValidateModel(const Mechanism& mechanism, const MeasurementSet&
   ValidationReport report;
   report.poses = static_cast<int>(data.rows.size());
   std::vector<double> position, orientation, euler;
+  // Reserved: a vector that grows by doubling holds up to twice its rows at its peak.
+  report.rows.reserve(data.rows.size());
+  position.reserve(data.rows.size());
+  orientation.reserve(data.rows.size());
+  euler.reserve(data.rows.size());
   for (const Measurement& m : data.rows) {
     RowValidation row;
     row.id = m.id;
