@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pkmcal/framework/forward_kinematics.h"
 #include "pkmcal/framework/pose_error.h"
 
 namespace pkmcal {
@@ -35,26 +36,44 @@ Calibration Calibrate(const Mechanism& start, std::shared_ptr<const MeasurementS
 }
 
 std::string IdentifiedModelFault(const Mechanism& identified, const MeasurementSet& data) {
-  const ValidationReport report = ValidateModel(identified, data);
-  if (report.fk_failures > 0) {
-    for (const RowValidation& row : report.rows) {
-      if (row.converged) continue;
-      return fmt::format(
-          "the identified model fails forward kinematics on {} of the {} rows it was identified "
-          "from (first: {}row '{}': {})",
-          report.fk_failures, report.poses, FormatLocation(data.source, row.line, 0), row.id,
-          row.failure);
+  // Row by row, keeping only the first failure and the first row missed by more than the
+  // machine's size: the same verdict as from ValidateModel's report, without holding a
+  // report of every row (at 10^6 rows, 200 MB at calibrate's peak).
+  const double size = MachineSize(identified);
+  int failures = 0;
+  const Measurement* first_failure = nullptr;
+  std::string first_failure_why;
+  const Measurement* first_miss = nullptr;
+  double miss = 0.0;
+  for (const Measurement& m : data.rows) {
+    const ForwardKinematicsResult fk = SolveForwardKinematics(identified, m.inputs);
+    if (!fk.converged()) {
+      if (failures++ == 0) {
+        first_failure = &m;
+        first_failure_why = fk.Describe();
+      }
+      continue;
+    }
+    if (size > 0.0 && !first_miss) {
+      const double error = ComputePoseError(fk.pose, m.pose).position_m;
+      if (error > size) {
+        first_miss = &m;
+        miss = error;
+      }
     }
   }
-  const double size = MachineSize(identified);
-  if (size <= 0.0) return {};
-  for (const RowValidation& row : report.rows) {
-    if (row.error.position_m > size) {
-      return fmt::format(
-          "the identified model misses {}row '{}', one of the rows it was identified from, by "
-          "{:.3g} m, more than the machine's size ({:.3g} m)",
-          FormatLocation(data.source, row.line, 0), row.id, row.error.position_m, size);
-    }
+  if (first_failure) {
+    return fmt::format(
+        "the identified model fails forward kinematics on {} of the {} rows it was identified "
+        "from (first: {}row '{}': {})",
+        failures, data.rows.size(), FormatLocation(data.source, first_failure->line, 0),
+        first_failure->id, first_failure_why);
+  }
+  if (first_miss) {
+    return fmt::format(
+        "the identified model misses {}row '{}', one of the rows it was identified from, by "
+        "{:.3g} m, more than the machine's size ({:.3g} m)",
+        FormatLocation(data.source, first_miss->line, 0), first_miss->id, miss, size);
   }
   return {};
 }
