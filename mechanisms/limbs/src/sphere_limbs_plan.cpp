@@ -72,6 +72,7 @@ SubProblem OrientationProblem(const ParameterStore& parameters, const Measuremen
   part.blocks->Add(parameters.Get(kRotationBlock));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
   std::vector<Eigen::Matrix3d> rotations;
+  rotations.reserve(data.rows.size());
   for (const Pose& pose : MeasuredPoses(data)) rotations.push_back(pose.rotation);
   part.problem->AddTermOnBlocks(std::make_shared<ConstantOrientation>(std::move(rotations)),
                                 BlocksNamed(*part.blocks, {kRotationBlock}));
@@ -102,11 +103,15 @@ SubProblem LimbProblem(const SphereLimbDeclaration& declaration, const Parameter
   }
   for (const std::string& name : solved) part.blocks->Add(parameters.Get(name));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
-  // The poses as measured, or as the platform's constant orientation makes them: (R0, p_j).
-  std::vector<Pose> poses = MeasuredPoses(data);
+  // The poses as measured (a view of the rows, no copy), or as the platform's constant
+  // orientation makes them: (R0, p_j).
+  PoseSeries poses = MeasuredPoses(data);
   if (translational) {
     const Eigen::Matrix3d R0 = RotationValue(parameters);
-    for (Pose& pose : poses) pose.rotation = R0;
+    std::vector<Pose> turned;
+    turned.reserve(data.rows.size());
+    for (const Measurement& m : data.rows) turned.push_back({R0, m.pose.position});
+    poses = PoseSeries(std::move(turned));
   }
   const ActuatorInput input =
       TakeActuatorInput(part, parameters, data, declaration.chain, limb, options);
