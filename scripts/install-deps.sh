@@ -4,6 +4,7 @@
 # Runs `apt-get update` once, only when something is missing.
 # Usage: install-deps.sh [GROUP...]; the optional groups add packages for one task:
 #   fuzz  clang and its runtimes: libFuzzer, ASan and UBSan (scripts/fuzz.sh)
+#   bench valgrind: instruction counts with callgrind (scripts/fused-floor.sh, docs/benchmarks.md)
 set -euo pipefail
 
 packages=(
@@ -16,7 +17,8 @@ for group in "$@"; do
   case $group in
     # clang-14 only recommends the runtimes (libclang_rt.fuzzer-x86_64.a and the sanitizers').
     fuzz) packages+=(clang-14 libclang-rt-14-dev) ;;
-    *) echo "install-deps: unknown package group '$group' (known: fuzz)" >&2; exit 2 ;;
+    bench) packages+=(valgrind) ;;
+    *) echo "install-deps: unknown package group '$group' (known: fuzz, bench)" >&2; exit 2 ;;
   esac
 done
 

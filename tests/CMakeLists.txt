@@ -79,6 +79,19 @@ target_link_libraries(pkmcal_uncertainty_tests PRIVATE
   pkmcal::mechanisms fmt::fmt pkmcal_warnings)
 catch_discover_tests(pkmcal_uncertainty_tests)
 
+# The fused floor of the 3-PRS calibration (tests/benchmarks/prs3_fused_floor.h): benchmark-only
+# code at the build type's optimisation (not the tests' -O1: it is a speed reference), with the
+# check that it reaches pkmcal's parameters (in ctest) and its timings (hidden tags).
+add_executable(pkmcal_floor_tests benchmarks/prs3_fused_floor.cpp
+  benchmarks/prs3_fused_floor_test.cpp)
+target_include_directories(pkmcal_floor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(pkmcal_floor_tests PRIVATE
+  PKMCAL_EXAMPLE_DATA="${PROJECT_SOURCE_DIR}/examples/data")
+target_link_libraries(pkmcal_floor_tests PRIVATE
+  pkmcal_catch_main pkmcal::framework pkmcal::constraints pkmcal::mechanism_prs3 fmt::fmt
+  pkmcal_warnings)
+catch_discover_tests(pkmcal_floor_tests)
+
 # The command line against the contract, on the project's example data: one entry per section
 # of cli_test.sh, so they run in parallel (each in its own temporary folder).
 foreach(section csv model usage kinematics calibrate simulate bench)

@@ -55,108 +55,176 @@ PlanarPointOnGrowingCircle::PlanarPointOnGrowingCircle(std::vector<Eigen::Vector
 
 void PointOnPlane::Evaluate(const double* const* blocks, double* residuals,
                             double* const* jacobians) const {
+  EvaluateRows(0, NumRows(), blocks, residuals, jacobians);
+}
+
+void PointOnPlane::EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
+                                double* const* jacobians) const {
   const Vec3 n(blocks[0]), s(blocks[2]);
   const double d = blocks[1][0];
-  for (size_t k = 0; k < poses_.size(); ++k) {
-    const Pose& pose = poses_[k];
+  for (int i = 0; i < end - begin; ++i) {
+    const Pose& pose = poses_[static_cast<size_t>(begin + i)];
     const Eigen::Vector3d point = pose.rotation * s + pose.position;
-    residuals[k] = n.dot(point) - d;
+    residuals[i] = n.dot(point) - d;
     if (!jacobians) continue;
-    if (jacobians[0]) Put(jacobians[0] + 3 * k, point.transpose());
-    if (jacobians[1]) jacobians[1][k] = -1.0;
-    if (jacobians[2]) Put(jacobians[2] + 3 * k, n.transpose() * pose.rotation);
+    if (jacobians[0]) Put(jacobians[0] + 3 * i, point.transpose());
+    if (jacobians[1]) jacobians[1][i] = -1.0;
+    if (jacobians[2]) Put(jacobians[2] + 3 * i, n.transpose() * pose.rotation);
   }
 }
 
 void PointOnSlidingSphere::EvaluateScaled(const double* const* blocks, double gain,
                                           double* residuals, double* const* jacobians,
                                           double* d_scaled_input) const {
+  ScaledRows(0, NumRows(), blocks, gain, residuals, jacobians, d_scaled_input);
+}
+
+void PointOnSlidingSphere::EvaluateRows(int begin, int end, const double* const* blocks,
+                                        double* residuals, double* const* jacobians) const {
+  ActuatedRows(*this, 4, begin, end, blocks, jacobians, [&](double gain, double* d_scaled_input) {
+    ScaledRows(begin, end, blocks, gain, residuals, jacobians, d_scaled_input);
+  });
+}
+
+void PointOnSlidingSphere::ScaledRows(int begin, int end, const double* const* blocks, double gain,
+                                      double* residuals, double* const* jacobians,
+                                      double* d_scaled_input) const {
   const Vec3 s(blocks[0]), Q(blocks[1]), qhat(blocks[2]);
   const double l = blocks[3][0];
-  for (size_t k = 0; k < poses_.size(); ++k) {
+  for (int i = 0; i < end - begin; ++i) {
+    const size_t k = static_cast<size_t>(begin + i);
     const Pose& pose = poses_[k];
     const double q = gain * inputs()[k];
     const Eigen::Vector3d e = pose.rotation * s + pose.position - Q - q * qhat;
     const double length = e.norm();
-    residuals[k] = length - l;
-    if (d_scaled_input) d_scaled_input[k] = -qhat.dot(e) / length;
+    residuals[i] = length - l;
+    if (d_scaled_input) d_scaled_input[i] = -qhat.dot(e) / length;
     if (!jacobians) continue;
     const Eigen::RowVector3d direction = e.transpose() / length;
-    if (jacobians[0]) Put(jacobians[0] + 3 * k, direction * pose.rotation);
-    if (jacobians[1]) Put(jacobians[1] + 3 * k, -direction);
-    if (jacobians[2]) Put(jacobians[2] + 3 * k, -q * direction);
-    if (jacobians[3]) jacobians[3][k] = -1.0;
+    if (jacobians[0]) Put(jacobians[0] + 3 * i, direction * pose.rotation);
+    if (jacobians[1]) Put(jacobians[1] + 3 * i, -direction);
+    if (jacobians[2]) Put(jacobians[2] + 3 * i, -q * direction);
+    if (jacobians[3]) jacobians[3][i] = -1.0;
   }
 }
 
 void PointOnGrowingSphere::EvaluateScaled(const double* const* blocks, double gain,
                                           double* residuals, double* const* jacobians,
                                           double* d_scaled_input) const {
+  ScaledRows(0, NumRows(), blocks, gain, residuals, jacobians, d_scaled_input);
+}
+
+void PointOnGrowingSphere::EvaluateRows(int begin, int end, const double* const* blocks,
+                                        double* residuals, double* const* jacobians) const {
+  ActuatedRows(*this, 3, begin, end, blocks, jacobians, [&](double gain, double* d_scaled_input) {
+    ScaledRows(begin, end, blocks, gain, residuals, jacobians, d_scaled_input);
+  });
+}
+
+void PointOnGrowingSphere::ScaledRows(int begin, int end, const double* const* blocks, double gain,
+                                      double* residuals, double* const* jacobians,
+                                      double* d_scaled_input) const {
   const Vec3 s(blocks[0]), A(blocks[1]);
   const double L = blocks[2][0];
-  for (size_t k = 0; k < poses_.size(); ++k) {
+  for (int i = 0; i < end - begin; ++i) {
+    const size_t k = static_cast<size_t>(begin + i);
     const Pose& pose = poses_[k];
     const Eigen::Vector3d e = pose.rotation * s + pose.position - A;
     const double length = e.norm();
-    residuals[k] = length - (L + gain * inputs()[k]);
-    if (d_scaled_input) d_scaled_input[k] = -1.0;
+    residuals[i] = length - (L + gain * inputs()[k]);
+    if (d_scaled_input) d_scaled_input[i] = -1.0;
     if (!jacobians) continue;
     const Eigen::RowVector3d direction = e.transpose() / length;
-    if (jacobians[0]) Put(jacobians[0] + 3 * k, direction * pose.rotation);
-    if (jacobians[1]) Put(jacobians[1] + 3 * k, -direction);
-    if (jacobians[2]) jacobians[2][k] = -1.0;
+    if (jacobians[0]) Put(jacobians[0] + 3 * i, direction * pose.rotation);
+    if (jacobians[1]) Put(jacobians[1] + 3 * i, -direction);
+    if (jacobians[2]) jacobians[2][i] = -1.0;
   }
 }
 
 void PlanarPointOnSlidingCircle::EvaluateScaled(const double* const* blocks, double gain,
                                                 double* residuals, double* const* jacobians,
                                                 double* d_scaled_input) const {
+  ScaledRows(0, NumRows(), blocks, gain, residuals, jacobians, d_scaled_input);
+}
+
+void PlanarPointOnSlidingCircle::EvaluateRows(int begin, int end, const double* const* blocks,
+                                              double* residuals, double* const* jacobians) const {
+  ActuatedRows(*this, 3, begin, end, blocks, jacobians, [&](double gain, double* d_scaled_input) {
+    ScaledRows(begin, end, blocks, gain, residuals, jacobians, d_scaled_input);
+  });
+}
+
+void PlanarPointOnSlidingCircle::ScaledRows(int begin, int end, const double* const* blocks,
+                                            double gain, double* residuals,
+                                            double* const* jacobians,
+                                            double* d_scaled_input) const {
   const Eigen::Map<const Eigen::Vector2d> r_Q(blocks[0]);
   const double phi = blocks[1][0], l = blocks[2][0];
   const Eigen::Vector2d direction(std::cos(phi), std::sin(phi));
   const Eigen::Vector2d normal(-direction.y(), direction.x());
-  for (size_t k = 0; k < points_.size(); ++k) {
+  for (int i = 0; i < end - begin; ++i) {
+    const size_t k = static_cast<size_t>(begin + i);
     const double q = gain * inputs()[k];
     const Eigen::Vector2d e = r_Q + q * direction - points_[k];
     const double length = e.norm();
-    residuals[k] = length - l;
+    residuals[i] = length - l;
     const Eigen::Vector2d unit = e / length;
-    if (d_scaled_input) d_scaled_input[k] = unit.dot(direction);
+    if (d_scaled_input) d_scaled_input[i] = unit.dot(direction);
     if (!jacobians) continue;
     if (jacobians[0]) {
-      jacobians[0][2 * k] = unit.x();
-      jacobians[0][2 * k + 1] = unit.y();
+      jacobians[0][2 * i] = unit.x();
+      jacobians[0][2 * i + 1] = unit.y();
     }
-    if (jacobians[1]) jacobians[1][k] = q * unit.dot(normal);
-    if (jacobians[2]) jacobians[2][k] = -1.0;
+    if (jacobians[1]) jacobians[1][i] = q * unit.dot(normal);
+    if (jacobians[2]) jacobians[2][i] = -1.0;
   }
 }
 
 void PlanarPointOnGrowingCircle::EvaluateScaled(const double* const* blocks, double gain,
                                                 double* residuals, double* const* jacobians,
                                                 double* d_scaled_input) const {
+  ScaledRows(0, NumRows(), blocks, gain, residuals, jacobians, d_scaled_input);
+}
+
+void PlanarPointOnGrowingCircle::EvaluateRows(int begin, int end, const double* const* blocks,
+                                              double* residuals, double* const* jacobians) const {
+  ActuatedRows(*this, 2, begin, end, blocks, jacobians, [&](double gain, double* d_scaled_input) {
+    ScaledRows(begin, end, blocks, gain, residuals, jacobians, d_scaled_input);
+  });
+}
+
+void PlanarPointOnGrowingCircle::ScaledRows(int begin, int end, const double* const* blocks,
+                                            double gain, double* residuals,
+                                            double* const* jacobians,
+                                            double* d_scaled_input) const {
   const Eigen::Map<const Eigen::Vector2d> r_A(blocks[0]);
   const double L = blocks[1][0];
-  for (size_t k = 0; k < points_.size(); ++k) {
+  for (int i = 0; i < end - begin; ++i) {
+    const size_t k = static_cast<size_t>(begin + i);
     const Eigen::Vector2d e = points_[k] - r_A;
     const double length = e.norm();
-    residuals[k] = length - (L + gain * inputs()[k]);
-    if (d_scaled_input) d_scaled_input[k] = -1.0;
+    residuals[i] = length - (L + gain * inputs()[k]);
+    if (d_scaled_input) d_scaled_input[i] = -1.0;
     if (!jacobians) continue;
     if (jacobians[0]) {
-      jacobians[0][2 * k] = -e.x() / length;
-      jacobians[0][2 * k + 1] = -e.y() / length;
+      jacobians[0][2 * i] = -e.x() / length;
+      jacobians[0][2 * i + 1] = -e.y() / length;
     }
-    if (jacobians[1]) jacobians[1][k] = -1.0;
+    if (jacobians[1]) jacobians[1][i] = -1.0;
   }
 }
 
 void PointOnLine::Evaluate(const double* const* blocks, double* residuals,
                            double* const* jacobians) const {
+  EvaluateRows(0, NumRows(), blocks, residuals, jacobians);
+}
+
+void PointOnLine::EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
+                               double* const* jacobians) const {
   const Vec3 s(blocks[0]), c(blocks[1]), u(blocks[2]);
   const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - u * u.transpose();
-  for (size_t k = 0; k < poses_.size(); ++k) {
-    const Pose& pose = poses_[k];
+  for (int k = 0; k < end - begin; ++k) {
+    const Pose& pose = poses_[static_cast<size_t>(begin + k)];
     const Eigen::Vector3d w = pose.rotation * s + pose.position - c;
     Eigen::Map<Eigen::Vector3d> offset(residuals + 3 * k);
     offset = projector * w;

@@ -151,7 +151,8 @@ std::string WhereIs(const LeastSquaresProblem& problem, int index, const Measure
 
 // The first residual of the problem's current evaluation that is not finite, larger than
 // `absurd`, or whose Jacobian row is not finite or too large to square: -1 if none.
-int FirstBadResidual(const LeastSquaresProblem& problem, double absurd, std::string* why) {
+int FirstBadResidualOfJacobian(const LeastSquaresProblem& problem, double absurd,
+                               std::string* why) {
   const LeastSquaresProblem::EvaluationRef evaluation = problem.EvaluateInPlace();
   const Eigen::VectorXd& r = evaluation.residuals;
   const Eigen::MatrixXd& J = evaluation.jacobian;
@@ -176,6 +177,23 @@ int FirstBadResidual(const LeastSquaresProblem& problem, double absurd, std::str
     }
   }
   return -1;
+}
+
+// The same from the normal equations, which the solve needs anyway: every residual is finite
+// and not absurd, and no Jacobian entry is beyond 1e150 when every diagonal entry of J^T J
+// (a sum of squares of one column) is finite and at most 1e300. Only when that test fails is
+// the Jacobian itself formed, to find the row.
+int FirstBadResidual(const LeastSquaresProblem& problem, double absurd, std::string* why) {
+  const LeastSquaresProblem::NormalRef equations = problem.NormalEquationsInPlace();
+  const Eigen::VectorXd& r = equations.residuals;
+  bool suspect = false;
+  for (Eigen::Index i = 0; i < r.size() && !suspect; ++i) {
+    suspect = !std::isfinite(r[i]) || std::abs(r[i]) > absurd;
+  }
+  const Eigen::Index n = equations.normal.cols();
+  for (Eigen::Index k = 0; k < n && !suspect; ++k) suspect = !(equations.normal(k, k) <= 1e300);
+  if (!suspect) return -1;
+  return FirstBadResidualOfJacobian(problem, absurd, why);
 }
 
 // The report's per-row residual norms and weights at the problem's current point.

@@ -12,16 +12,16 @@ IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem,
   const bool full = detail == AnalysisDetail::kFull;
   IdentificationAnalysis analysis;
   if (full) analysis.parameter_names = problem.TangentNames();
-  const LeastSquaresProblem::EvaluationRef evaluation = problem.EvaluateInPlace();
-  const Eigen::VectorXd& r = evaluation.residuals;
-  const Eigen::MatrixXd& J = evaluation.jacobian;
-  const int m = static_cast<int>(J.rows()), n = static_cast<int>(J.cols());
+  // The normal equations at the current point (the Jacobian itself is never needed).
+  const LeastSquaresProblem::NormalRef equations = problem.NormalEquationsInPlace();
+  const Eigen::VectorXd& r = equations.residuals;
+  const int m = problem.NumResiduals(), n = problem.TangentSize();
   analysis.num_residuals = m;
   const double inf = std::numeric_limits<double>::infinity();
   if (n == 0) return analysis;
 
   // Singular values of J are the square roots of the normal matrix's eigenvalues.
-  const Eigen::MatrixXd& normal = problem.NormalMatrixInPlace();
+  const Eigen::MatrixXd& normal = equations.normal;
   if (full) {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(normal, Eigen::EigenvaluesOnly);
     analysis.singular_values = raw.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
@@ -36,6 +36,24 @@ IdentificationAnalysis AnalyzeIdentification(const LeastSquaresProblem& problem,
   Eigen::VectorXd inverse_norms(n);
   for (int k = 0; k < n; ++k) inverse_norms[k] = norms[k] > 0 ? 1.0 / norms[k] : 0.0;
   const Eigen::MatrixXd scaled = inverse_norms.asDiagonal() * normal * inverse_norms.asDiagonal();
+  if (!full && m >= n && (norms.array() > 0.0).all()) {
+    // The check before a solve, which nearly always passes: an upper bound of the scaled
+    // condition from one Cholesky factorisation instead of the eigenvalues. With S's unit
+    // diagonal, lambda_max <= trace(S) = n and 1 / lambda_min <= trace(S^-1) = |L^-1|_F^2, so
+    // kappa(S) <= n |L^-1|_F^2, and kappa(J) = sqrt(kappa(S)). Far enough below the limit (a
+    // tenth: there the eigenvalues' own round-off, ~1e-16 n of the largest, is far too small to
+    // reach it) the problem is well determined, and that bound is what scaled_condition holds.
+    const Eigen::LLT<Eigen::MatrixXd> cholesky(scaled);
+    if (cholesky.info() == Eigen::Success) {
+      Eigen::MatrixXd inverse_factor = Eigen::MatrixXd::Identity(n, n);
+      cholesky.matrixL().solveInPlace(inverse_factor);
+      const double bound = std::sqrt(n * inverse_factor.squaredNorm());
+      if (bound <= 0.1 * kRankDeficientScaledCondition) {
+        analysis.scaled_condition = bound;
+        return analysis;
+      }
+    }
+  }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> values(scaled, Eigen::EigenvaluesOnly);
   Eigen::VectorXd scaled_sv = values.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
   const double scaled_min = m >= n ? scaled_sv[0] : 0.0;

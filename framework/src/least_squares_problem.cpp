@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "pkmcal/framework/error.h"
 
@@ -44,7 +46,12 @@ void LeastSquaresProblem::AddTermOnBlocks(std::shared_ptr<const Constraint> cons
           blocks[k]->name, k < roles.size() ? roles[k] : "?", blocks[k]->value.size(), sizes[k]));
     }
   }
-  cache_.valid = false;
+  term.rows = dynamic_cast<const RowRangeEvaluation*>(term.constraint.get());
+  if (term.rows &&
+      (term.rows->NumRows() <= 0 || term.constraint->NumResiduals() % term.rows->NumRows() != 0)) {
+    term.rows = nullptr;  // not a row stack after all: evaluated whole
+  }
+  ++cache_.point;
   num_residuals_ += term.constraint->NumResiduals();
   if (!terms_dirty_) IndexTerm(term);
   terms_.push_back(std::move(term));
@@ -67,13 +74,24 @@ void LeastSquaresProblem::SetFixed(const std::string& block_name) {
 
 void LeastSquaresProblem::Reindex() {
   free_offsets_.clear();
+  free_euclidean_.clear();
   tangent_size_ = 0;
   for (const ParameterBlock* block : free_blocks_) {
     free_offsets_.push_back(tangent_size_);
     tangent_size_ += block->manifold->TangentSize();
+    const Manifold* manifold = block->manifold.get();
+    free_euclidean_.push_back(dynamic_cast<const EuclideanManifold*>(manifold) != nullptr ||
+                              dynamic_cast<const AngleManifold*>(manifold) != nullptr);
   }
   terms_dirty_ = true;  // terms are re-indexed by the next evaluation
-  cache_.valid = false;
+  tangent_names_valid_ = false;
+  ++cache_.point;
+}
+
+void LeastSquaresProblem::RefreshIndex() const {
+  if (!terms_dirty_) return;
+  for (Term& term : terms_) IndexTerm(term);
+  terms_dirty_ = false;
 }
 
 void LeastSquaresProblem::IndexTerm(Term& term) const {
@@ -91,16 +109,27 @@ void LeastSquaresProblem::IndexTerm(Term& term) const {
       }
     }
   }
+  term.local_offsets.assign(term.blocks.size(), -1);
+  term.columns.clear();
+  for (size_t k = 0; k < term.blocks.size(); ++k) {
+    if (term.free_index[k] < 0) continue;
+    term.local_offsets[k] = static_cast<int>(term.columns.size());
+    const int t = term.blocks[k]->manifold->TangentSize();
+    for (int c = 0; c < t; ++c) term.columns.push_back(term.tangent_offsets[k] + c);
+  }
 }
 
-std::vector<std::string> LeastSquaresProblem::TangentNames() const {
-  std::vector<std::string> names;
+const std::vector<std::string>& LeastSquaresProblem::TangentNames() const {
+  if (tangent_names_valid_) return tangent_names_;
+  std::vector<std::string>& names = tangent_names_;
+  names.clear();
   for (const ParameterBlock* block : free_blocks_) {
     const int n = block->manifold->TangentSize();
     for (int k = 0; k < n; ++k) {
       names.push_back(n == 1 ? block->name : fmt::format("{}[{}]", block->name, k + 1));
     }
   }
+  tangent_names_valid_ = true;
   return names;
 }
 
@@ -111,62 +140,200 @@ void LeastSquaresProblem::Evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* 
     *J = evaluation.jacobian;
     return;
   }
-  if (!cache_.valid) {  // residuals only: the remembered Jacobian, if any, is stale now
+  if (cache_.residuals_at != cache_.point) {
     EvaluateUncached(&cache_.residuals, nullptr);
-    cache_.valid = true;
-    cache_.has_jacobian = false;
-    ++cache_.generation;
+    cache_.residuals_at = cache_.point;
   }
   *residuals = cache_.residuals;
 }
 
 LeastSquaresProblem::EvaluationRef LeastSquaresProblem::EvaluateInPlace() const {
-  if (!cache_.valid || !cache_.has_jacobian) {
+  if (cache_.jacobian_at != cache_.point) {
     EvaluateUncached(&cache_.residuals, &cache_.jacobian);
-    cache_.valid = true;
-    cache_.has_jacobian = true;
-    ++cache_.generation;
+    cache_.residuals_at = cache_.jacobian_at = cache_.point;
   }
   return {cache_.residuals, cache_.jacobian};
 }
 
-const Eigen::MatrixXd& LeastSquaresProblem::NormalMatrixInPlace() const {
-  const Eigen::MatrixXd& J = EvaluateInPlace().jacobian;
-  if (cache_.normal_generation != cache_.generation) {
-    cache_.normal = NormalMatrix(J);
-    cache_.normal_generation = cache_.generation;
+LeastSquaresProblem::NormalRef LeastSquaresProblem::NormalEquationsInPlace() const {
+  if (cache_.normal_at != cache_.point) {
+    if (cache_.jacobian_at == cache_.point) {  // the Jacobian is there already: from it
+      cache_.normal = NormalMatrix(cache_.jacobian);
+      cache_.gradient.noalias() = cache_.jacobian.transpose() * cache_.residuals;
+    } else {
+      EvaluateNormal(&cache_.residuals, &cache_.normal, &cache_.gradient);
+      cache_.residuals_at = cache_.point;
+    }
+    cache_.normal_at = cache_.point;
   }
-  return cache_.normal;
+  return {cache_.residuals, cache_.normal, cache_.gradient};
 }
 
-void LeastSquaresProblem::EvaluateUncached(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const {
-  if (terms_dirty_) {
-    for (Term& term : terms_) IndexTerm(term);
-    terms_dirty_ = false;
-  }
-  residuals->resize(num_residuals_);
-  if (J) J->setZero(num_residuals_, tangent_size_);
-  // Per-block ambient-to-tangent maps, once per evaluation; one scratch Jacobian per block
-  // slot, sized for the largest term.
+void LeastSquaresProblem::PreparePlusJacobians() const {
+  // Per-block ambient-to-tangent maps, once per evaluation (none for a Euclidean block).
   std::vector<Eigen::MatrixXd>& plus_jacobians = workspace_.plus_jacobians;
   std::vector<char>& plus_is_identity = workspace_.plus_is_identity;
-  if (J) {
-    plus_jacobians.resize(free_blocks_.size());
-    plus_is_identity.resize(free_blocks_.size());
-    for (size_t k = 0; k < free_blocks_.size(); ++k) {
-      const ParameterBlock* block = free_blocks_[k];
-      plus_jacobians[k] = block->manifold->PlusJacobian(block->value);
-      const Eigen::MatrixXd& P = plus_jacobians[k];
-      plus_is_identity[k] = P.rows() == P.cols() && P.isIdentity(0.0);
+  plus_jacobians.resize(free_blocks_.size());
+  plus_is_identity.resize(free_blocks_.size());
+  for (size_t k = 0; k < free_blocks_.size(); ++k) {
+    if (free_euclidean_[k]) {
+      plus_is_identity[k] = 1;
+      continue;
+    }
+    const ParameterBlock* block = free_blocks_[k];
+    plus_jacobians[k] = block->manifold->PlusJacobian(block->value);
+    const Eigen::MatrixXd& P = plus_jacobians[k];
+    plus_is_identity[k] = P.rows() == P.cols() && P.isIdentity(0.0);
+  }
+}
+
+namespace {
+
+// Adds ambient (rows x a, row-major) * P (a x t) to the t columns `columns` (each `rows`
+// long): the chain rule from a constraint's ambient Jacobian to the tangent one, by hand (the
+// blocks are tiny; a general matrix product costs more than the sums).
+inline void ChainRule(const double* ambient, int rows, int a, int t, bool identity,
+                      const Eigen::MatrixXd& P, double* const* columns) {
+  for (int c = 0; c < t; ++c) {
+    double* column = columns[c];
+    if (identity) {
+      for (int i = 0; i < rows; ++i) column[i] += ambient[i * a + c];
+      continue;
+    }
+    const double* p = P.col(c).data();
+    for (int i = 0; i < rows; ++i) {
+      const double* a_row = ambient + i * a;
+      double sum = 0.0;
+      for (int j = 0; j < a; ++j) sum += a_row[j] * p[j];
+      column[i] += sum;
     }
   }
+}
+
+// One free block of a term, as the row kernels below read it: its ambient Jacobian rows
+// (a values each, row-major), its map P to the tangent (a x t, column-major; none when the
+// identity) and its first column among the term's.
+enum class BlockShape { kGeneral, kCopy1, kCopy2, kCopy3, kMap32, kMap31 };
+struct BlockRows {
+  const double* ambient;
+  const double* P;  // null: the identity
+  int a, t, offset;
+  BlockShape shape;
+};
+
+BlockShape ShapeOf(int a, int t, bool identity) {
+  if (identity && a == t && a >= 1 && a <= 3) {
+    return a == 1 ? BlockShape::kCopy1 : a == 2 ? BlockShape::kCopy2 : BlockShape::kCopy3;
+  }
+  if (!identity && a == 3 && t == 2) return BlockShape::kMap32;
+  if (!identity && a == 3 && t == 1) return BlockShape::kMap31;
+  return BlockShape::kGeneral;
+}
+
+// out = ambient (1 x A) * P (A x T, column-major), summed in the general loop's order; a copy
+// for the identity.
+template <int A, int T, bool kIdentity>
+inline void ChainBlock(const double* ambient, const double* P, double* out) {
+  if constexpr (kIdentity) {
+    for (int c = 0; c < T; ++c) out[c] = ambient[c];
+  } else {
+    for (int c = 0; c < T; ++c) {
+      double sum = 0.0;
+      for (int j = 0; j < A; ++j) sum += ambient[j] * P[c * A + j];
+      out[c] = sum;
+    }
+  }
+}
+
+// Adds the normal equations of `count` rows to `normal` (the lower triangle of an N x N
+// column-major matrix over the term's columns) and `gradient`: each row's tangent Jacobian
+// row by the chain rule, then its rank-one update. N known at compile time: the updates
+// unroll into straight-line code, as a hand-written solver's would.
+template <int N>
+void AccumulateRows(const BlockRows* blocks, int num_blocks, int count, const double* residuals,
+                    double* normal, double* gradient) {
+  // Local sums (no aliasing with the Jacobian rows: they stay in registers or the stack).
+  double lower[N * (N + 1) / 2] = {};
+  double g[N] = {};
+  double row[N];
+  for (int i = 0; i < count; ++i) {
+    for (int k = 0; k < num_blocks; ++k) {
+      const BlockRows& b = blocks[k];
+      const double* ambient = b.ambient + static_cast<size_t>(i) * b.a;
+      double* out = row + b.offset;
+      // The shapes of nearly every block (a scalar, a point, a unit vector, a direction in a
+      // plane) with sizes known to the compiler; any other by the general loops.
+      switch (b.shape) {
+        case BlockShape::kCopy1:
+          ChainBlock<1, 1, true>(ambient, b.P, out);
+          break;
+        case BlockShape::kCopy2:
+          ChainBlock<2, 2, true>(ambient, b.P, out);
+          break;
+        case BlockShape::kCopy3:
+          ChainBlock<3, 3, true>(ambient, b.P, out);
+          break;
+        case BlockShape::kMap32:
+          ChainBlock<3, 2, false>(ambient, b.P, out);
+          break;
+        case BlockShape::kMap31:
+          ChainBlock<3, 1, false>(ambient, b.P, out);
+          break;
+        case BlockShape::kGeneral:
+          if (!b.P) {
+            for (int c = 0; c < b.t; ++c) out[c] = ambient[c];
+            break;
+          }
+          for (int c = 0; c < b.t; ++c) {
+            const double* p = b.P + static_cast<size_t>(c) * b.a;
+            double sum = 0.0;
+            for (int j = 0; j < b.a; ++j) sum += ambient[j] * p[j];
+            out[c] = sum;
+          }
+          break;
+      }
+    }
+    const double r = residuals[i];
+    int e = 0;
+    for (int c = 0; c < N; ++c) {
+      g[c] += row[c] * r;
+      for (int b = c; b < N; ++b) lower[e++] += row[b] * row[c];
+    }
+  }
+  int e = 0;
+  for (int c = 0; c < N; ++c) {
+    gradient[c] += g[c];
+    for (int b = c; b < N; ++b) normal[c * N + b] += lower[e++];
+  }
+}
+
+using RowKernel = void (*)(const BlockRows*, int, int, const double*, double*, double*);
+template <int... N>
+constexpr std::array<RowKernel, sizeof...(N)> MakeKernels(std::integer_sequence<int, N...>) {
+  return {&AccumulateRows<N + 1>...};
+}
+// Kernels for terms of 1 to kMaxKernelColumns columns; wider terms take the general path.
+constexpr int kMaxKernelColumns = 16;
+constexpr std::array<RowKernel, kMaxKernelColumns> kRowKernels =
+    MakeKernels(std::make_integer_sequence<int, kMaxKernelColumns>{});
+
+}  // namespace
+
+void LeastSquaresProblem::EvaluateUncached(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const {
+  RefreshIndex();
+  residuals->resize(num_residuals_);
+  if (J) J->setZero(num_residuals_, tangent_size_);
+  if (J) PreparePlusJacobians();
   std::vector<std::vector<double>>& scratch = workspace_.scratch;
   scratch.resize(max_blocks_per_term_);
-  for (std::vector<double>& buffer : scratch) buffer.resize(max_jacobian_size_);
+  for (std::vector<double>& buffer : scratch) {
+    if (buffer.size() < static_cast<size_t>(max_jacobian_size_)) buffer.resize(max_jacobian_size_);
+  }
   std::vector<const double*>& values = workspace_.values;
   std::vector<double*>& jacobian_pointers = workspace_.jacobians;
   values.resize(max_blocks_per_term_);
   jacobian_pointers.resize(max_blocks_per_term_);
+  std::vector<double*> columns;
   int row = 0;
   for (const Term& term : terms_) {
     const int m = term.constraint->NumResiduals();
@@ -177,30 +344,127 @@ void LeastSquaresProblem::EvaluateUncached(Eigen::VectorXd* residuals, Eigen::Ma
     term.constraint->Evaluate(values.data(), residuals->data() + row, jacobian_pointers.data());
     if (J) {
       for (size_t k = 0; k < term.blocks.size(); ++k) {
-        if (term.free_index[k] < 0) continue;
-        // J(rows, tangent) += ambient (m x a, row-major) * P (a x t): the chain rule, by
-        // hand (the blocks are tiny; a general matrix product costs more than the sums).
-        const Eigen::MatrixXd& P = plus_jacobians[term.free_index[k]];
-        const double* ambient = scratch[k].data();
-        const int a = static_cast<int>(P.rows()), t = static_cast<int>(P.cols());
-        const bool identity = plus_is_identity[term.free_index[k]];
-        for (int c = 0; c < t; ++c) {
-          double* column = J->col(term.tangent_offsets[k] + c).data() + row;
-          if (identity) {
-            for (int i = 0; i < m; ++i) column[i] += ambient[i * a + c];
-            continue;
-          }
-          const double* p = P.col(c).data();
-          for (int i = 0; i < m; ++i) {
-            const double* a_row = ambient + i * a;
-            double sum = 0.0;
-            for (int j = 0; j < a; ++j) sum += a_row[j] * p[j];
-            column[i] += sum;
-          }
-        }
+        const int f = term.free_index[k];
+        if (f < 0) continue;
+        const ParameterBlock* block = term.blocks[k];
+        const int a = static_cast<int>(block->value.size()), t = block->manifold->TangentSize();
+        columns.resize(static_cast<size_t>(t));
+        for (int c = 0; c < t; ++c) columns[c] = J->col(term.tangent_offsets[k] + c).data() + row;
+        ChainRule(scratch[k].data(), m, a, t, workspace_.plus_is_identity[f] != 0,
+                  workspace_.plus_jacobians[f], columns.data());
       }
     }
     row += m;
+  }
+}
+
+void LeastSquaresProblem::EvaluateNormal(Eigen::VectorXd* residuals, Eigen::MatrixXd* normal,
+                                         Eigen::VectorXd* gradient) const {
+  RefreshIndex();
+  residuals->resize(num_residuals_);
+  normal->setZero(tangent_size_, tangent_size_);
+  gradient->setZero(tangent_size_);
+  PreparePlusJacobians();
+  Workspace& w = workspace_;
+  w.scratch.resize(max_blocks_per_term_);
+  w.values.resize(max_blocks_per_term_);
+  w.jacobians.resize(max_blocks_per_term_);
+  double* column_pointers[64];
+  std::vector<double*> many_columns;
+  int row = 0;
+  for (const Term& term : terms_) {
+    const int m = term.constraint->NumResiduals();
+    const int n = static_cast<int>(term.columns.size());
+    for (size_t k = 0; k < term.blocks.size(); ++k) w.values[k] = term.blocks[k]->value.data();
+    if (n == 0) {  // nothing free: residuals only
+      std::fill(w.jacobians.begin(), w.jacobians.end(), nullptr);
+      term.constraint->Evaluate(w.values.data(), residuals->data() + row, w.jacobians.data());
+      row += m;
+      continue;
+    }
+    // Rows in blocks of about kNormalRowBlock residuals where the constraint evaluates row
+    // ranges; otherwise the whole term at once.
+    const int rows = term.rows ? term.rows->NumRows() : 1;
+    const int per_row = m / rows;
+    const int rows_per_block = term.rows ? std::max(1, kNormalRowBlock / per_row) : 1;
+    const int block_residuals = term.rows ? std::min(rows, rows_per_block) * per_row : m;
+    for (size_t k = 0; k < term.blocks.size(); ++k) {
+      if (term.free_index[k] < 0) {
+        w.jacobians[k] = nullptr;
+        continue;
+      }
+      const size_t size = static_cast<size_t>(block_residuals) * term.blocks[k]->value.size();
+      if (w.scratch[k].size() < size) w.scratch[k].resize(size);
+      w.jacobians[k] = w.scratch[k].data();
+    }
+    if (n > kMaxKernelColumns && w.block_rows.size() < static_cast<size_t>(block_residuals) * n) {
+      w.block_rows.resize(static_cast<size_t>(block_residuals) * n);
+    }
+    w.term_normal.setZero(n, n);
+    w.term_gradient.setZero(n);
+    double** columns = column_pointers;
+    if (n > 64) {
+      many_columns.resize(static_cast<size_t>(n));
+      columns = many_columns.data();
+    }
+    for (int begin = 0; begin < rows; begin += rows_per_block) {
+      const int end = std::min(rows, begin + rows_per_block);
+      const int count = term.rows ? (end - begin) * per_row : m;
+      double* r = residuals->data() + row;
+      if (term.rows) {
+        term.rows->EvaluateRows(begin, end, w.values.data(), r, w.jacobians.data());
+      } else {
+        term.constraint->Evaluate(w.values.data(), r, w.jacobians.data());
+      }
+      if (n <= kMaxKernelColumns) {
+        BlockRows blocks[kMaxKernelColumns];
+        int num_blocks = 0;
+        for (size_t k = 0; k < term.blocks.size(); ++k) {
+          const int f = term.free_index[k];
+          if (f < 0) continue;
+          const ParameterBlock* block = term.blocks[k];
+          const bool identity = w.plus_is_identity[f] != 0;
+          const int a = static_cast<int>(block->value.size());
+          const int t = block->manifold->TangentSize();
+          blocks[num_blocks++] = {w.scratch[k].data(),
+                                  identity ? nullptr : w.plus_jacobians[f].data(),
+                                  a,
+                                  t,
+                                  term.local_offsets[k],
+                                  ShapeOf(a, t, identity)};
+        }
+        kRowKernels[n - 1](blocks, num_blocks, count, r, w.term_normal.data(),
+                           w.term_gradient.data());
+        row += count;
+        continue;
+      }
+      // Wider terms: this block's tangent Jacobian, column by column (count x n,
+      // column-major), then column dot products.
+      std::fill(w.block_rows.begin(), w.block_rows.begin() + static_cast<size_t>(count) * n, 0.0);
+      for (int c = 0; c < n; ++c) columns[c] = w.block_rows.data() + static_cast<size_t>(c) * count;
+      for (size_t k = 0; k < term.blocks.size(); ++k) {
+        const int f = term.free_index[k];
+        if (f < 0) continue;
+        const ParameterBlock* block = term.blocks[k];
+        const int a = static_cast<int>(block->value.size()), t = block->manifold->TangentSize();
+        ChainRule(w.scratch[k].data(), count, a, t, w.plus_is_identity[f] != 0, w.plus_jacobians[f],
+                  columns + term.local_offsets[k]);
+      }
+      const Eigen::Map<const Eigen::MatrixXd> B(w.block_rows.data(), count, n);
+      const Eigen::Map<const Eigen::VectorXd> rb(r, count);
+      for (int a = 0; a < n; ++a) {
+        w.term_gradient[a] += B.col(a).dot(rb);
+        for (int b = a; b < n; ++b) w.term_normal(b, a) += B.col(b).dot(B.col(a));
+      }
+      row += count;
+    }
+    for (int a = 0; a < n; ++a) {
+      (*gradient)[term.columns[a]] += w.term_gradient[a];
+      for (int b = 0; b < n; ++b) {
+        (*normal)(term.columns[b], term.columns[a]) +=
+            b >= a ? w.term_normal(b, a) : w.term_normal(a, b);
+      }
+    }
   }
 }
 
@@ -223,11 +487,15 @@ double LeastSquaresProblem::Rms() const {
 }
 
 void LeastSquaresProblem::Plus(const Eigen::VectorXd& delta) {
-  cache_.valid = false;
+  ++cache_.point;
   for (size_t f = 0; f < free_blocks_.size(); ++f) {
     ParameterBlock& block = *free_blocks_[f];
     const int n = block.manifold->TangentSize();
-    block.value = block.manifold->Plus(block.value, delta.segment(free_offsets_[f], n));
+    if (dynamic_cast<const EuclideanManifold*>(block.manifold.get())) {
+      block.value += delta.segment(free_offsets_[f], n);  // Plus, in place
+    } else {
+      block.value = block.manifold->Plus(block.value, delta.segment(free_offsets_[f], n));
+    }
     if (block.lower) block.value = block.value.cwiseMax(*block.lower);
     if (block.upper) block.value = block.value.cwiseMin(*block.upper);
   }
@@ -240,7 +508,7 @@ std::vector<Eigen::VectorXd> LeastSquaresProblem::SaveState() const {
 }
 
 void LeastSquaresProblem::RestoreState(const std::vector<Eigen::VectorXd>& state) {
-  cache_.valid = false;
+  ++cache_.point;
   for (size_t f = 0; f < free_blocks_.size(); ++f) free_blocks_[f]->value = state[f];
 }
 

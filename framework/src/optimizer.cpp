@@ -87,30 +87,39 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
     summary.message = why;
     return summary;
   }
-  // The problem's own residuals and Jacobian, by reference: each evaluation overwrites them.
-  const LeastSquaresProblem::EvaluationRef evaluation = problem.EvaluateInPlace();
-  ++summary.evaluations;
   // With a robust loss each step is one of iteratively reweighted least squares (the weights
-  // at the current point), and the line search and stopping rule work on the robust cost;
-  // rms_history stays the plain RMS of the residuals.
+  // at the current point, from the stored Jacobian), and the line search and stopping rule work
+  // on the robust cost; rms_history stays the plain RMS of the residuals. Without one, every
+  // evaluation accumulates the normal equations and no Jacobian is stored.
   const bool robust = problem.loss() != nullptr;
-  double rms = Merit(problem, evaluation.residuals);
-  summary.rms_history.push_back(Rms(evaluation.residuals));
+  // The problem's own residuals, by reference: each evaluation overwrites them.
+  const Eigen::VectorXd& residuals =
+      robust ? problem.EvaluateInPlace().residuals : problem.NormalEquationsInPlace().residuals;
+  const auto evaluate = [&problem, robust] {
+    if (robust) {
+      problem.EvaluateInPlace();
+    } else {
+      problem.NormalEquationsInPlace();
+    }
+  };
+  ++summary.evaluations;
+  double rms = Merit(problem, residuals);
+  summary.rms_history.push_back(Rms(residuals));
   summary.termination = Termination::kMaxIterations;
   summary.message = "max-iterations";
   Eigen::MatrixXd weighted_normal;
-  Eigen::VectorXd weighted_gradient;
+  Eigen::VectorXd weighted_gradient, step;
   while (summary.iterations < options.max_iterations) {
     // Eqs. (11), (15): the full Gauss-Newton step, in the tangent space.
     if (robust) {
+      const LeastSquaresProblem::EvaluationRef evaluation = problem.EvaluateInPlace();
       WeightedNormal(problem, evaluation.residuals, evaluation.jacobian, &weighted_normal,
                      &weighted_gradient);
+      step = -SolveNormal(weighted_normal, weighted_gradient);
+    } else {
+      const LeastSquaresProblem::NormalRef equations = problem.NormalEquationsInPlace();
+      step = -SolveNormal(equations.normal, equations.gradient);
     }
-    const Eigen::VectorXd step =
-        robust
-            ? Eigen::VectorXd(-SolveNormal(weighted_normal, weighted_gradient))
-            : Eigen::VectorXd(-SolveNormal(problem.NormalMatrixInPlace(),
-                                           evaluation.jacobian.transpose() * evaluation.residuals));
     if (!step.allFinite()) {
       summary.termination = Termination::kFailure;
       summary.message = "non-finite Gauss-Newton step";
@@ -119,9 +128,9 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
     const std::vector<Eigen::VectorXd> saved = problem.SaveState();
     problem.Plus(step);
     ++summary.iterations;
-    problem.EvaluateInPlace();  // refreshes `evaluation`: the same storage, the new point
+    evaluate();  // refreshes `residuals`: the same storage, the new point
     ++summary.evaluations;
-    double new_rms = Merit(problem, evaluation.residuals);
+    double new_rms = Merit(problem, residuals);
     // The full step is taken as the seed takes it whenever it does not raise the cost (or
     // raises it by no more than kTolerableRise, or the stopping rule holds). Far from the solution
     // the linearisation can overshoot: then the step is halved until the cost falls (a backtracking
@@ -134,7 +143,7 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
                                                        : new_rms >= rms)) {
       if (halvings == kMaxStepHalvings) {
         problem.RestoreState(saved);
-        problem.EvaluateInPlace();
+        evaluate();
         ++summary.evaluations;
         summary.termination = Termination::kFailure;
         summary.message = std::isfinite(new_rms)
@@ -146,11 +155,11 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
       ++halvings;
       problem.RestoreState(saved);
       problem.Plus(fraction * step);
-      problem.EvaluateInPlace();
+      evaluate();
       ++summary.evaluations;
-      new_rms = Merit(problem, evaluation.residuals);
+      new_rms = Merit(problem, residuals);
     }
-    summary.rms_history.push_back(robust ? Rms(evaluation.residuals) : new_rms);
+    summary.rms_history.push_back(robust ? Rms(residuals) : new_rms);
     if (fraction == 1.0 && Converged(step, rms, new_rms, options)) {
       summary.termination = Termination::kConverged;
       summary.message = "converged";
@@ -170,26 +179,31 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
     summary.message = why;
     return summary;
   }
-  Eigen::VectorXd r, trial_r;
-  Eigen::MatrixXd J;
-  problem.Evaluate(&r, &J);
-  ++summary.evaluations;
   // With a robust loss: the robust cost, and the normal equations of iteratively reweighted
-  // least squares at each accepted point (rms_history stays the plain RMS).
+  // least squares at each accepted point (rms_history stays the plain RMS). From the stored
+  // Jacobian, as before the normal equations were accumulated without it: the stopping rule's
+  // relative RMS change is decided near the residuals' round-off, and summed in another order
+  // the normal equations moved the last update of some refinements by one iteration (the
+  // printed iteration counts of `calibrate --optimizer levenberg-marquardt`).
   const bool robust = problem.loss() != nullptr;
+  Eigen::VectorXd r, trial_r, g;
+  Eigen::MatrixXd J, JtJ;
+  const auto evaluate = [&] {  // r, JtJ and g at the current point
+    problem.Evaluate(&r, &J);
+    if (robust) {
+      WeightedNormal(problem, r, J, &JtJ, &g);
+    } else {
+      JtJ = NormalMatrix(J);
+      g = J.transpose() * r;
+    }
+  };
+  evaluate();
+  ++summary.evaluations;
   double cost = problem.Cost(r);
   summary.rms_history.push_back(Rms(r));
   summary.termination = Termination::kMaxIterations;
   summary.message = "max-iterations";
 
-  Eigen::MatrixXd JtJ;
-  Eigen::VectorXd g;
-  if (robust) {
-    WeightedNormal(problem, r, J, &JtJ, &g);
-  } else {
-    JtJ = NormalMatrix(J);
-    g = J.transpose() * r;
-  }
   // Damping relative to the (Marquardt-scaled) normal matrix. Calibration problems are
   // nearly linear near their start but ill-conditioned (scaled normal-matrix condition up to
   // ~1e8): a large initial damping would throttle the weak directions for many iterations,
@@ -220,16 +234,10 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
       ++summary.iterations;
       rejections = 0;
       const double merit_before = Merit(problem, r);
-      problem.Evaluate(&r, &J);
+      evaluate();
       ++summary.evaluations;
       summary.rms_history.push_back(Rms(r));
       cost = problem.Cost(r);
-      if (robust) {
-        WeightedNormal(problem, r, J, &JtJ, &g);
-      } else {
-        JtJ = NormalMatrix(J);
-        g = J.transpose() * r;
-      }
       lambda = std::max(1e-15, lambda * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)));
       nu = 2.0;
       if (Converged(step, merit_before, Merit(problem, r), options)) {

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include "pkmcal/framework/error.h"
 
 namespace pkmcal {
@@ -14,6 +16,9 @@ ParameterBlock& ParameterStore::Add(ParameterBlock block) {
                             block.name, block.value.size(), block.manifold->Name(),
                             block.manifold->AmbientSize()));
   }
+  // Stores grow a block at a time: room for a plan's blocks at once, not a regrowth (and a
+  // copy of every name) at each power of two.
+  if (names_.size() == names_.capacity()) names_.reserve(std::max<size_t>(32, 2 * names_.size()));
   names_.push_back(block.name);
   auto owned = std::make_unique<ParameterBlock>(std::move(block));
   ParameterBlock& ref = *owned;

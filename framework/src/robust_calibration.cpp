@@ -76,7 +76,8 @@ std::vector<RowResiduals> EvaluatePlanRows(const CalibrationPlan& plan,
       RowResiduals entry;
       entry.stage = stage.name;
       entry.limb = part.limb;
-      const Eigen::VectorXd& r = part.problem->EvaluateInPlace().residuals;
+      Eigen::VectorXd r;  // residuals only: the screening needs no Jacobian
+      part.problem->Evaluate(&r, nullptr);
       const Eigen::VectorXd s = part.problem->RowSquaredNorms(r, rows);
       const std::vector<int> row_of = part.problem->ResidualRows(rows);
       entry.block_size = rows > 0 ? static_cast<int>(std::count_if(row_of.begin(), row_of.end(),

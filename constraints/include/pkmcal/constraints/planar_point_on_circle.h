@@ -26,7 +26,7 @@
 
 namespace pkmcal {
 
-class PlanarPointOnSlidingCircle final : public ActuatedConstraint {
+class PlanarPointOnSlidingCircle final : public ActuatedConstraint, public RowRangeEvaluation {
  public:
   PlanarPointOnSlidingCircle(const Eigen::Vector2d& point, double input)
       : ActuatedConstraint({input}, false), points_{point} {}
@@ -35,6 +35,9 @@ class PlanarPointOnSlidingCircle final : public ActuatedConstraint {
                              bool with_gain = false);
   std::string Name() const override { return "planar-point-on-sliding-circle"; }
   int NumResiduals() const override { return static_cast<int>(points_.size()); }
+  int NumRows() const override { return static_cast<int>(points_.size()); }
+  void EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
+                    double* const* jacobians) const override;
 
  protected:
   std::vector<int> GeometryBlockSizes() const override { return {2, 1, 1}; }
@@ -43,10 +46,12 @@ class PlanarPointOnSlidingCircle final : public ActuatedConstraint {
                       double* const* jacobians, double* d_scaled_input) const override;
 
  private:
+  void ScaledRows(int begin, int end, const double* const* blocks, double gain, double* residuals,
+                  double* const* jacobians, double* d_scaled_input) const;
   std::vector<Eigen::Vector2d> points_;
 };
 
-class PlanarPointOnGrowingCircle final : public ActuatedConstraint {
+class PlanarPointOnGrowingCircle final : public ActuatedConstraint, public RowRangeEvaluation {
  public:
   PlanarPointOnGrowingCircle(const Eigen::Vector2d& point, double input)
       : ActuatedConstraint({input}, false), points_{point} {}
@@ -55,6 +60,9 @@ class PlanarPointOnGrowingCircle final : public ActuatedConstraint {
                              bool with_gain = false);
   std::string Name() const override { return "planar-point-on-growing-circle"; }
   int NumResiduals() const override { return static_cast<int>(points_.size()); }
+  int NumRows() const override { return static_cast<int>(points_.size()); }
+  void EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
+                    double* const* jacobians) const override;
 
  protected:
   std::vector<int> GeometryBlockSizes() const override { return {2, 1}; }
@@ -63,6 +71,8 @@ class PlanarPointOnGrowingCircle final : public ActuatedConstraint {
                       double* const* jacobians, double* d_scaled_input) const override;
 
  private:
+  void ScaledRows(int begin, int end, const double* const* blocks, double gain, double* residuals,
+                  double* const* jacobians, double* d_scaled_input) const;
   std::vector<Eigen::Vector2d> points_;
 };
 

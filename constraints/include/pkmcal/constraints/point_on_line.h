@@ -13,13 +13,16 @@
 
 namespace pkmcal {
 
-class PointOnLine final : public Constraint {
+class PointOnLine final : public Constraint, public RowRangeEvaluation {
  public:
   explicit PointOnLine(const Pose& platform_pose) : poses_{platform_pose} {}
   /// Three residuals per measured pose.
   explicit PointOnLine(std::vector<Pose> platform_poses) : poses_(std::move(platform_poses)) {}
   std::string Name() const override { return "point-on-line"; }
   int NumResiduals() const override { return 3 * static_cast<int>(poses_.size()); }
+  int NumRows() const override { return static_cast<int>(poses_.size()); }
+  void EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
+                    double* const* jacobians) const override;
   std::vector<int> BlockSizes() const override { return {3, 3, 3}; }
   std::vector<std::string> BlockRoles() const override { return {"s", "c", "u"}; }
   void Evaluate(const double* const* blocks, double* residuals,

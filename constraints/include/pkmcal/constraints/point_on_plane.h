@@ -14,12 +14,15 @@ namespace pkmcal {
 
 /// One residual per measured pose (a batch of measurements is one constraint, so a problem
 /// evaluates it in one call).
-class PointOnPlane final : public Constraint {
+class PointOnPlane final : public Constraint, public RowRangeEvaluation {
  public:
   explicit PointOnPlane(const Pose& platform_pose) : poses_{platform_pose} {}
   explicit PointOnPlane(std::vector<Pose> platform_poses) : poses_(std::move(platform_poses)) {}
   std::string Name() const override { return "point-on-plane"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
+  int NumRows() const override { return static_cast<int>(poses_.size()); }
+  void EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
+                    double* const* jacobians) const override;
   std::vector<int> BlockSizes() const override { return {3, 1, 3}; }
   std::vector<std::string> BlockRoles() const override { return {"n", "d", "s"}; }
   void Evaluate(const double* const* blocks, double* residuals,

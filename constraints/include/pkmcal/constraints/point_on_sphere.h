@@ -23,7 +23,7 @@
 
 namespace pkmcal {
 
-class PointOnSlidingSphere final : public ActuatedConstraint {
+class PointOnSlidingSphere final : public ActuatedConstraint, public RowRangeEvaluation {
  public:
   PointOnSlidingSphere(const Pose& platform_pose, double input)
       : ActuatedConstraint({input}, false), poses_{platform_pose} {}
@@ -32,6 +32,9 @@ class PointOnSlidingSphere final : public ActuatedConstraint {
                        bool with_gain = false);
   std::string Name() const override { return "point-on-sliding-sphere"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
+  int NumRows() const override { return static_cast<int>(poses_.size()); }
+  void EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
+                    double* const* jacobians) const override;
 
  protected:
   std::vector<int> GeometryBlockSizes() const override { return {3, 3, 3, 1}; }
@@ -40,10 +43,12 @@ class PointOnSlidingSphere final : public ActuatedConstraint {
                       double* const* jacobians, double* d_scaled_input) const override;
 
  private:
+  void ScaledRows(int begin, int end, const double* const* blocks, double gain, double* residuals,
+                  double* const* jacobians, double* d_scaled_input) const;
   std::vector<Pose> poses_;
 };
 
-class PointOnGrowingSphere final : public ActuatedConstraint {
+class PointOnGrowingSphere final : public ActuatedConstraint, public RowRangeEvaluation {
  public:
   PointOnGrowingSphere(const Pose& platform_pose, double input)
       : ActuatedConstraint({input}, false), poses_{platform_pose} {}
@@ -52,6 +57,9 @@ class PointOnGrowingSphere final : public ActuatedConstraint {
                        bool with_gain = false);
   std::string Name() const override { return "point-on-growing-sphere"; }
   int NumResiduals() const override { return static_cast<int>(poses_.size()); }
+  int NumRows() const override { return static_cast<int>(poses_.size()); }
+  void EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
+                    double* const* jacobians) const override;
 
  protected:
   std::vector<int> GeometryBlockSizes() const override { return {3, 3, 1}; }
@@ -60,6 +68,8 @@ class PointOnGrowingSphere final : public ActuatedConstraint {
                       double* const* jacobians, double* d_scaled_input) const override;
 
  private:
+  void ScaledRows(int begin, int end, const double* const* blocks, double gain, double* residuals,
+                  double* const* jacobians, double* d_scaled_input) const;
   std::vector<Pose> poses_;
 };
 

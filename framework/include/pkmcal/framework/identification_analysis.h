@@ -36,7 +36,10 @@ enum class AnalysisDetail {
   kFull,      ///< everything above
   kRankOnly,  ///< scaled_condition and rank_deficient (with the null space when deficient):
               ///< the check before solving; singular_values, condition and std_dev are left
-              ///< empty, and parameter_names too unless the problem is rank deficient
+              ///< empty, and parameter_names too unless the problem is rank deficient. A
+              ///< problem that one Cholesky factorisation shows to be well determined gets an
+              ///< upper bound of its scaled condition (at most a tenth of the limit) instead of
+              ///< the exact value, without an eigendecomposition
 };
 
 /// Analyses the problem at its current point.

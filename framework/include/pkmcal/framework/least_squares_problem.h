@@ -39,8 +39,8 @@ class LeastSquaresProblem {
   /// Total tangent size of the free blocks: the number of identified parameters.
   int TangentSize() const { return tangent_size_; }
   const std::vector<std::string>& FreeBlocks() const { return free_names_; }
-  /// "limb1.n[2]": one name per tangent coordinate.
-  std::vector<std::string> TangentNames() const;
+  /// "limb1.n[2]": one name per tangent coordinate (formed once per set of free blocks).
+  const std::vector<std::string>& TangentNames() const;
 
   /// Where residual `index` (0-based, < NumResiduals) comes from: its term, in the order
   /// the terms were added, and its index among that term's residuals.
@@ -66,12 +66,23 @@ class LeastSquaresProblem {
     const Eigen::MatrixXd& jacobian;
   };
   EvaluationRef EvaluateInPlace() const;
-  /// NormalMatrix(J) of EvaluateInPlace()'s Jacobian at the current point, formed once per
-  /// point (the identification check before a solve and its first step share it).
-  const Eigen::MatrixXd& NormalMatrixInPlace() const;
+  /// The normal equations at the current point without the Jacobian: the residuals, J^T J
+  /// (TangentSize square) and J^T r, accumulated term by term and row block by row block
+  /// (each term's rows in blocks of kNormalRowBlock), so that J is never stored. Formed once
+  /// per point; from the stored Jacobian when EvaluateInPlace already made it at this point.
+  /// References to the problem's own storage, as EvaluateInPlace's.
+  struct NormalRef {
+    const Eigen::VectorXd& residuals;
+    const Eigen::MatrixXd& normal;
+    const Eigen::VectorXd& gradient;
+  };
+  NormalRef NormalEquationsInPlace() const;
+  /// NormalEquationsInPlace().normal: J^T J at the current point (the identification check
+  /// before a solve and its first step share it).
+  const Eigen::MatrixXd& NormalMatrixInPlace() const { return NormalEquationsInPlace().normal; }
   /// Forget the remembered evaluation (call after changing block values behind the problem's
   /// back, through the store).
-  void Invalidate() const { cache_.valid = false; }
+  void Invalidate() const { ++cache_.point; }
   double Rms() const;
 
   /// Moves every free block by its part of `delta` (TangentSize).
@@ -107,9 +118,12 @@ class LeastSquaresProblem {
  private:
   struct Term {
     std::shared_ptr<const Constraint> constraint;
+    const RowRangeEvaluation* rows = nullptr;  // the constraint's, if it evaluates row ranges
     std::vector<ParameterBlock*> blocks;
     std::vector<int> tangent_offsets;  // -1 for a fixed block
     std::vector<int> free_index;       // index into free_blocks_, -1 for a fixed block
+    std::vector<int> local_offsets;    // offset of each free block among the term's columns
+    std::vector<int> columns;          // the tangent coordinate of each of the term's columns
   };
   void Reindex();
   void IndexTerm(Term& term) const;
@@ -120,18 +134,26 @@ class LeastSquaresProblem {
     std::vector<double*> jacobians;
     std::vector<Eigen::MatrixXd> plus_jacobians;  ///< per free block, this evaluation's
     std::vector<char> plus_is_identity;           ///< per free block: Euclidean, no chain rule
+    std::vector<double> block_rows;  ///< a row block of a term's tangent Jacobian, column-major
+    Eigen::MatrixXd term_normal;     ///< a term's J^T J over its own columns (lower triangle)
+    Eigen::VectorXd term_gradient;
   };
   mutable Workspace workspace_;
   struct Cache {
-    bool valid = false, has_jacobian = false;
+    // `point` counts the moves of the point (Plus, RestoreState, Invalidate, a new term or
+    // free block); each stored result remembers the point it belongs to.
+    std::uint64_t point = 1, residuals_at = 0, jacobian_at = 0, normal_at = 0;
     Eigen::VectorXd residuals;
     Eigen::MatrixXd jacobian;
-    // Each stored evaluation counts one generation; `normal` belongs to normal_generation's.
-    std::uint64_t normal_generation = 0, generation = 0;
     Eigen::MatrixXd normal;
+    Eigen::VectorXd gradient;
   };
   mutable Cache cache_;
+  void RefreshIndex() const;
+  void PreparePlusJacobians() const;
   void EvaluateUncached(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) const;
+  void EvaluateNormal(Eigen::VectorXd* residuals, Eigen::MatrixXd* normal,
+                      Eigen::VectorXd* gradient) const;
 
   ParameterStore* store_;
   mutable std::vector<Term> terms_;  // their indices into the free blocks are refreshed lazily
@@ -139,6 +161,9 @@ class LeastSquaresProblem {
   std::vector<std::string> free_names_;
   std::vector<ParameterBlock*> free_blocks_;
   std::vector<int> free_offsets_;
+  std::vector<char> free_euclidean_;  // per free block: PlusJacobian is the identity
+  mutable std::vector<std::string> tangent_names_;
+  mutable bool tangent_names_valid_ = false;
   int num_residuals_ = 0;
   int tangent_size_ = 0;
   std::shared_ptr<const RobustLoss> loss_;
@@ -146,6 +171,9 @@ class LeastSquaresProblem {
   mutable int max_blocks_per_term_ = 0;
   mutable int max_jacobian_size_ = 0;
 };
+
+/// Rows per block when LeastSquaresProblem accumulates the normal equations.
+inline constexpr int kNormalRowBlock = 64;
 
 /// The normal matrix J^T J of a tall, narrow Jacobian (many residuals, few parameters: the
 /// shape of every limb-wise calibration problem), as column dot products: for these shapes
