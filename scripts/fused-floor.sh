@@ -22,4 +22,4 @@ for plan in ("TwoSteps", "DefaultPlan"):
     f, p = counts["Floor" + plan], counts["Pkmcal" + plan]
     print("  %-12s floor %.3f M, pkmcal %.3f M (%.2fx)" % (plan, f / 1e6, p / 1e6, p / f))
 '
-"$tests" "[.floor-cpu]" | grep -E "median|floor"
+"$tests" "[.floor-cpu]" | grep -E "^(median|two steps)"
