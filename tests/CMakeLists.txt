@@ -81,11 +81,37 @@ catch_discover_tests(pkmcal_uncertainty_tests)
 
 # The command line against the contract, on the project's example data: one entry per section
 # of cli_test.sh, so they run in parallel (each in its own temporary folder).
-foreach(section csv model usage kinematics calibrate simulate bench)
-  add_test(NAME cli.${section}
+set(pkmcal_cli_sections csv model usage kinematics calibrate simulate bench)
+if(PKMCAL_SANITIZE)
+  # Under the sanitizers `bench` with its default cases takes 7 minutes (20-26 times its
+  # Release time, nearly all in NLopt optimizers running to their evaluation limit): there
+  # cli.bench runs its options and each method's optimizers run in parts of their own
+  # (cli_test.sh, section bench-part): two-step in six, two-step+refine without the three that
+  # run to their limit on it (they run in the two-step parts, through the same adapter code).
+  list(TRANSFORM pkmcal_cli_sections REPLACE "^bench$" "bench-options")
+  set(pkmcal_bench_parts two-step:0/6 two-step:1/6 two-step:2/6 two-step:3/6 two-step:4/6
+    two-step:5/6 two-step+refine:0/1 simultaneous:0/1 full-pose:0/1)
+  foreach(part ${pkmcal_bench_parts})
+    string(REPLACE ":" ";" fields ${part})
+    list(GET fields 0 method)
+    list(GET fields 1 share)
+    string(REPLACE "/" "-of-" name ${method}.${share})
+    add_test(NAME cli.bench.${name}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:pkmcal>
+              ${PROJECT_SOURCE_DIR}/examples/data bench-part)
+    set(environment PKMCAL_BENCH_METHOD=${method} PKMCAL_BENCH_PART=${share})
+    if(method STREQUAL "two-step+refine")
+      list(APPEND environment PKMCAL_BENCH_SKIP=nlopt:LD_MMA,nlopt:LD_CCSAQ,nlopt:LN_COBYLA)
+    endif()
+    set_tests_properties(cli.bench.${name} PROPERTIES LABELS cli ENVIRONMENT "${environment}")
+  endforeach()
+endif()
+foreach(section ${pkmcal_cli_sections})
+  string(REPLACE "bench-options" "bench" name ${section})
+  add_test(NAME cli.${name}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:pkmcal>
             ${PROJECT_SOURCE_DIR}/examples/data ${section})
-  set_tests_properties(cli.${section} PROPERTIES LABELS cli)
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli)
 endforeach()
 # Held-out errors: validate --json --rows, calibrate --validate and --cross-validate, inputs
 # files (simulate --inputs).

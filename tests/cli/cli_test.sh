@@ -4,8 +4,9 @@
 #   bash tests/cli/cli_test.sh PATH_TO_PKMCAL DATA_DIR [SECTION...]
 #
 # SECTION: csv, model, usage, kinematics, calibrate, simulate, bench (default: all of them, in
-# that order). tests/CMakeLists.txt registers one ctest entry per section, so they run in
-# parallel; each run has its own temporary folder.
+# that order), or bench-options and bench-part (parts of bench, for the sanitizer builds).
+# tests/CMakeLists.txt registers one ctest entry per section, so they run in parallel; each run
+# has its own temporary folder.
 #
 # DATA_DIR holds nominal.json, truth-model.json, identify.csv, validate.csv (pose form),
 # validate_points.csv (points form) and validate_truth.csv (the validate rows without noise)
@@ -28,7 +29,7 @@ DATA=$(cd "$2" && pwd)
 shift 2
 if [ $# -gt 0 ]; then SELECTED=("$@"); else SELECTED=("${SECTIONS[@]}"); fi
 for s in "${SELECTED[@]}"; do
-  case " ${SECTIONS[*]} " in *" $s "*) ;; *) echo "$0: unknown section '$s' (${SECTIONS[*]})" >&2; exit 2 ;; esac
+  case " ${SECTIONS[*]} bench-options bench-part " in *" $s "*) ;; *) echo "$0: unknown section '$s' (${SECTIONS[*]})" >&2; exit 2 ;; esac
 done
 if [ ! -x "$PKMCAL" ]; then
   echo "$0: $PKMCAL is not an executable" >&2
@@ -791,11 +792,9 @@ expect_fail 2 "init: unknown mechanism lists the registered ones" "3-PRS" -- \
 }
 
 # ---------------------------------------------------------------------------------------------
-section_bench() {
-echo "# 7. bench"
-
-# bench: rows well-formed (timings are not checked here: machines are noisy)
-local BENCH_ROW_KEYS="
+# The checks of every bench row (timings are not checked here: machines are noisy).
+BENCH_ROW_KEYS="
+rows = rows if rows is not None else [j]  # a one-row run is parsed as one JSON value
 keys = ('method', 'optimizer', 'median_us', 'iterations', 'evaluations', 'status', 'final_rms_m',
         'position_error_mean_m', 'position_error_max_m', 'orientation_error_mean_rad', 'orientation_error_max_rad')
 for r in rows:
@@ -809,20 +808,69 @@ for r in rows:
     assert 'median_instructions' not in r or r['median_instructions'] > 0, r
     if r['status'] == 'converged':
         assert r['position_error_mean_m'] < 1e-4, r
+for r in rows:
+    if r['optimizer'] in ('gauss-newton', 'levenberg-marquardt'):
+        assert r['status'] == 'converged', r
 "
-# A one-row run has its stdout parsed as one JSON value: make it a list of rows either way.
-BENCH_ROW_KEYS="rows = rows if rows is not None else [j]
-$BENCH_ROW_KEYS"
+
+# bench with its default cases: every method, every registered optimizer for the staged ones.
+section_bench() {
+echo "# 7. bench"
 expect_json "bench --json: the contract's keys, four methods, 8 or more two-step optimizers" "$BENCH_ROW_KEYS
 methods = {r['method'] for r in rows}
 assert methods == {'two-step', 'two-step+refine', 'simultaneous', 'full-pose'}, methods
 two_step = {r['optimizer'] for r in rows if r['method'] == 'two-step'}
 assert len(two_step) >= 8, two_step
-for r in rows:
-    if r['optimizer'] in ('gauss-newton', 'levenberg-marquardt'):
-        assert r['status'] == 'converged', r
 print(len(two_step))" -- \
   "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/identify.csv" --validate "$DATA/validate.csv" --json --repeat 1
+section_bench-options
+}
+
+# bench-part: the sanitizer builds' bench (tests/CMakeLists.txt). Under ASan+UBSan the default
+# cases take 7 minutes, nearly all in NLopt optimizers running to their evaluation limit, so
+# there each entry runs one share of them: PKMCAL_BENCH_METHOD with the optimizers of
+# `plugins --json` numbered PKMCAL_BENCH_PART (I/K: the I-th, I+K-th, ...), minus those named
+# in PKMCAL_BENCH_SKIP, on the noise-free rows (validate_truth.csv: more optimizers converge,
+# sooner, and every converged row is checked against the noisy held-out identify rows).
+section_bench-part() {
+local method=${PKMCAL_BENCH_METHOD:?} part=${PKMCAL_BENCH_PART:?} skip=${PKMCAL_BENCH_SKIP:-}
+echo "# 7. bench, $method, optimizers $part${skip:+ but $skip}"
+run "$PKMCAL" plugins --json
+local names
+if [ "$STATUS" -ne 0 ] || ! names=$(py - "$OUT" "$method" "$part" "$skip" <<'PYTHON'
+import json, sys
+optimizers = json.load(open(sys.argv[1]))['optimizers']
+assert len(optimizers) >= 8, optimizers
+assert 'gauss-newton' in optimizers and 'levenberg-marquardt' in optimizers, optimizers
+i, k = (int(x) for x in sys.argv[3].split('/'))
+skip = [s for s in sys.argv[4].split(',') if s]
+for s in skip:
+    assert s in optimizers, f'{s} (to skip) is not registered: {optimizers}'
+staged = sys.argv[2] in ('two-step', 'two-step+refine')
+names = optimizers if staged else ['gauss-newton', 'levenberg-marquardt']
+print(' '.join(n for n in names[i::k] if n not in skip))
+PYTHON
+); then
+  fail "bench: plugins --json lists 8 or more optimizers" "exit $STATUS; $(head -c 300 "$OUT")"
+  return 0
+fi
+if [ -z "$names" ]; then
+  fail "bench, $method, part $part: no optimizer in this part" "check PKMCAL_BENCH_PART"
+  return 0
+fi
+local args=() n
+for n in $names; do args+=(--optimizer "$n"); done
+expect_json "bench --json --method $method, optimizers $names: every row, converged ones accurate" "$BENCH_ROW_KEYS
+want = {('$method', n) for n in '$names'.split()}
+got = [(r['method'], r['optimizer']) for r in rows]
+assert sorted(got) == sorted(want), got" -- \
+  "$PKMCAL" bench --model "$NOMINAL" --data "$DATA/validate_truth.csv" --validate "$DATA/identify.csv" \
+  --json --repeat 1 --method "$method" "${args[@]}"
+}
+
+# bench's options: optimizers named, the text output, usage errors.
+section_bench-options() {
+echo "# 7. bench options"
 expect_json "bench: NLopt's crash-prone AUGLAG family runs, each row reported" "$BENCH_ROW_KEYS
 assert len(rows) == 3, rows
 mma = [r for r in rows if r['optimizer'] == 'nlopt:LD_MMA'][0]
