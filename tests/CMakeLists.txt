@@ -1,5 +1,6 @@
 find_package(Catch2 2 REQUIRED CONFIG)
 include(Catch)
+include(${PROJECT_SOURCE_DIR}/cmake/PkmcalTestUnity.cmake)
 
 # Catch2 v2's prebuilt main has no benchmarking: our own main, compiled once.
 add_library(pkmcal_catch_main STATIC catch_main.cpp)
@@ -12,8 +13,9 @@ set(PKMCAL_TEST_OPTIMISATION $<$<NOT:$<CONFIG:Debug>>:-O1>)
 # Catch2's runner itself (its whole implementation is in this one file): -O0 compiles fastest.
 target_compile_options(pkmcal_catch_main PRIVATE -O0)
 
-add_executable(pkmcal_tests
-  support/test_machines.cpp
+# The unit tests: one list (each file a set of Catch2 test cases). They build in unity batches
+# with PKMCAL_UNITY_BUILD (cmake/PkmcalTestUnity.cmake: each file keeps its own namespace).
+set(pkmcal_test_sources
   framework/rotation_test.cpp
   framework/forward_kinematics_test.cpp
   framework/reflector_frame_test.cpp
@@ -54,10 +56,15 @@ add_executable(pkmcal_tests
   mechanisms/robust_calibration_test.cpp
   plugins/nlopt_optimizer_test.cpp
   app/run_meter_test.cpp
-  ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
   app/svg_writer_test.cpp
+  plugins/plugin_loader_test.cpp
+)
+add_executable(pkmcal_tests
+  support/test_machines.cpp
+  ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
   ${PROJECT_SOURCE_DIR}/app/svg_writer.cpp
 )
+pkmcal_add_test_sources(pkmcal_tests ${pkmcal_test_sources})
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
 pkmcal_precompile_headers(pkmcal_tests TESTS)
@@ -69,9 +76,9 @@ catch_discover_tests(pkmcal_tests)
 
 # The predicted pose error against a Monte Carlo with known truth (docs/uncertainty.md): its
 # own executable, so it runs in parallel with the rest and builds alone.
-add_executable(pkmcal_uncertainty_tests mechanisms/pose_uncertainty_test.cpp
-  framework/parameter_covariance_test.cpp
-  support/test_machines.cpp)
+add_executable(pkmcal_uncertainty_tests support/test_machines.cpp)
+pkmcal_add_test_sources(pkmcal_uncertainty_tests mechanisms/pose_uncertainty_test.cpp
+  framework/parameter_covariance_test.cpp)
 target_include_directories(pkmcal_uncertainty_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_uncertainty_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
 target_link_libraries(pkmcal_uncertainty_tests PRIVATE
@@ -172,7 +179,6 @@ foreach(plugin no_entry other_abi older_abi other_type_size duplicate bad_topolo
   list(APPEND pkmcal_test_plugins pkmcal_test_plugin_${plugin})
 endforeach()
 
-target_sources(pkmcal_tests PRIVATE plugins/plugin_loader_test.cpp)
 target_link_libraries(pkmcal_tests PRIVATE pkmcal::plugin_loader)
 target_compile_definitions(pkmcal_tests PRIVATE
   PKMCAL_TEST_PLUGIN_DIR="${PKMCAL_TEST_PLUGIN_DIR}")
