@@ -7,8 +7,9 @@
 # timeout, after copying the input to tests/fuzz/regressions/NAME/ (fix it, then commit it:
 # ctest replays that directory). Further arguments go to every libFuzzer run, e.g.
 #   scripts/fuzz.sh 3600 -jobs=4 -workers=2
-# Environment: PKMCAL_FUZZ_CXX (default clang++-14); PKMCAL_FUZZ_MAX_LEN overrides every
-# harness's -max_len (tests/fuzz/CMakeLists.txt sets them).
+# Environment: PKMCAL_FUZZ_CXX (default clang++-14); PKMCAL_FUZZ_FLAGS, the optimisation and
+# debug flags (default -O1 -g1; read when build-fuzz/ is first configured); PKMCAL_FUZZ_MAX_LEN
+# overrides every harness's -max_len (tests/fuzz/CMakeLists.txt sets them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -25,7 +26,10 @@ start=$(date +%s)
 if [ ! -f "$build/CMakeCache.txt" ]; then
   configure=(-DCMAKE_CXX_COMPILER="${PKMCAL_FUZZ_CXX:-clang++-14}" -DPKMCAL_FUZZ=ON
              -DPKMCAL_BUILD_TESTS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
-             "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g")  # -g, and assertions left on
+             # -O1 -g1, assertions left on: line numbers in the reports, and it compiles in
+             # three quarters of the CPU time of -O2 -g (docs/testing.md); PKMCAL_FUZZ_FLAGS
+             # overrides them, e.g. "-O2 -g" for a long run.
+             "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=${PKMCAL_FUZZ_FLAGS:--O1 -g1}")
   command -v ninja >/dev/null 2>&1 && configure+=(-G Ninja)
   command -v ccache >/dev/null 2>&1 && configure+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
   cmake -S . -B "$build" "${configure[@]}" >/dev/null
