@@ -1,5 +1,6 @@
 find_package(Catch2 2 REQUIRED CONFIG)
 include(Catch)
+include(${PROJECT_SOURCE_DIR}/cmake/PkmcalTestUnity.cmake)
 
 # Catch2 v2's prebuilt main has no benchmarking: our own main, compiled once.
 add_library(pkmcal_catch_main STATIC catch_main.cpp)
@@ -12,8 +13,9 @@ set(PKMCAL_TEST_OPTIMISATION $<$<NOT:$<CONFIG:Debug>>:-O1>)
 # Catch2's runner itself (its whole implementation is in this one file): -O0 compiles fastest.
 target_compile_options(pkmcal_catch_main PRIVATE -O0)
 
-add_executable(pkmcal_tests
-  support/test_machines.cpp
+# The unit tests: one list (each file a set of Catch2 test cases). They build in unity batches
+# with PKMCAL_UNITY_BUILD (cmake/PkmcalTestUnity.cmake: each file keeps its own namespace).
+set(pkmcal_test_sources
   framework/rotation_test.cpp
   framework/forward_kinematics_test.cpp
   framework/reflector_frame_test.cpp
@@ -56,14 +58,19 @@ add_executable(pkmcal_tests
   mechanisms/robust_calibration_test.cpp
   plugins/nlopt_optimizer_test.cpp
   app/run_meter_test.cpp
-  ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
   app/svg_writer_test.cpp
-  ${PROJECT_SOURCE_DIR}/app/svg_writer.cpp
   app/progress_test.cpp
-  ${PROJECT_SOURCE_DIR}/app/progress.cpp
   app/validation_output_test.cpp
+  plugins/plugin_loader_test.cpp
+)
+add_executable(pkmcal_tests
+  support/test_machines.cpp
+  ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
+  ${PROJECT_SOURCE_DIR}/app/svg_writer.cpp
+  ${PROJECT_SOURCE_DIR}/app/progress.cpp
   ${PROJECT_SOURCE_DIR}/app/validation_output.cpp
 )
+pkmcal_add_test_sources(pkmcal_tests ${pkmcal_test_sources})
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
 pkmcal_precompile_headers(pkmcal_tests TESTS)
@@ -75,10 +82,10 @@ catch_discover_tests(pkmcal_tests)
 
 # The predicted pose error against a Monte Carlo with known truth (docs/uncertainty.md): its
 # own executable, so it runs in parallel with the rest and builds alone.
-add_executable(pkmcal_uncertainty_tests mechanisms/pose_uncertainty_test.cpp
+add_executable(pkmcal_uncertainty_tests support/test_machines.cpp)
+pkmcal_add_test_sources(pkmcal_uncertainty_tests mechanisms/pose_uncertainty_test.cpp
   mechanisms/pose_planning_test.cpp
-  framework/parameter_covariance_test.cpp
-  support/test_machines.cpp)
+  framework/parameter_covariance_test.cpp)
 target_include_directories(pkmcal_uncertainty_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_uncertainty_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
 target_link_libraries(pkmcal_uncertainty_tests PRIVATE
@@ -101,11 +108,37 @@ catch_discover_tests(pkmcal_floor_tests)
 
 # The command line against the contract, on the project's example data: one entry per section
 # of cli_test.sh, so they run in parallel (each in its own temporary folder).
-foreach(section csv model usage kinematics calibrate simulate bench)
-  add_test(NAME cli.${section}
+set(pkmcal_cli_sections csv model usage kinematics calibrate simulate bench)
+if(PKMCAL_SANITIZE)
+  # Under the sanitizers `bench` with its default cases takes 7 minutes (20-26 times its
+  # Release time, nearly all in NLopt optimizers running to their evaluation limit): there
+  # cli.bench runs its options and each method's optimizers run in parts of their own
+  # (cli_test.sh, section bench-part): two-step in six, two-step+refine without the three that
+  # run to their limit on it (they run in the two-step parts, through the same adapter code).
+  list(TRANSFORM pkmcal_cli_sections REPLACE "^bench$" "bench-options")
+  set(pkmcal_bench_parts two-step:0/6 two-step:1/6 two-step:2/6 two-step:3/6 two-step:4/6
+    two-step:5/6 two-step+refine:0/1 simultaneous:0/1 full-pose:0/1)
+  foreach(part ${pkmcal_bench_parts})
+    string(REPLACE ":" ";" fields ${part})
+    list(GET fields 0 method)
+    list(GET fields 1 share)
+    string(REPLACE "/" "-of-" name ${method}.${share})
+    add_test(NAME cli.bench.${name}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:pkmcal>
+              ${PROJECT_SOURCE_DIR}/examples/data bench-part)
+    set(environment PKMCAL_BENCH_METHOD=${method} PKMCAL_BENCH_PART=${share})
+    if(method STREQUAL "two-step+refine")
+      list(APPEND environment PKMCAL_BENCH_SKIP=nlopt:LD_MMA,nlopt:LD_CCSAQ,nlopt:LN_COBYLA)
+    endif()
+    set_tests_properties(cli.bench.${name} PROPERTIES LABELS cli ENVIRONMENT "${environment}")
+  endforeach()
+endif()
+foreach(section ${pkmcal_cli_sections})
+  string(REPLACE "bench-options" "bench" name ${section})
+  add_test(NAME cli.${name}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:pkmcal>
             ${PROJECT_SOURCE_DIR}/examples/data ${section})
-  set_tests_properties(cli.${section} PROPERTIES LABELS cli)
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli)
 endforeach()
 # Held-out errors: validate --json --rows, calibrate --validate and --cross-validate, inputs
 # files (simulate --inputs).
@@ -150,7 +183,8 @@ set_tests_properties(cli.import PROPERTIES LABELS cli)
 
 # The conformance kit (pkmcal/framework/conformance.h) on every built-in, and on faulty
 # mechanisms (tests/support/wrapped_mechanism.h): its own executable, like the one above.
-add_executable(pkmcal_conformance_tests mechanisms/mechanism_conformance_test.cpp
+add_executable(pkmcal_conformance_tests)
+pkmcal_add_test_sources(pkmcal_conformance_tests mechanisms/mechanism_conformance_test.cpp
   framework/conformance_test.cpp)
 target_include_directories(pkmcal_conformance_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_conformance_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
@@ -187,7 +221,6 @@ foreach(plugin no_entry other_abi older_abi other_type_size duplicate bad_topolo
   list(APPEND pkmcal_test_plugins pkmcal_test_plugin_${plugin})
 endforeach()
 
-target_sources(pkmcal_tests PRIVATE plugins/plugin_loader_test.cpp)
 target_link_libraries(pkmcal_tests PRIVATE pkmcal::plugin_loader)
 target_compile_definitions(pkmcal_tests PRIVATE
   PKMCAL_TEST_PLUGIN_DIR="${PKMCAL_TEST_PLUGIN_DIR}")
