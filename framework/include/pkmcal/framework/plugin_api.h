@@ -23,8 +23,10 @@ namespace pkmcal {
 
 /// The plugin ABI this framework implements. It changes whenever a change to the framework's
 /// public types or the descriptor breaks plugins built before it. Version 2: actuator gains
-/// (CalibrationOptions::gains, MechanismType::chain, ActuatedConstraint).
-inline constexpr int kPluginAbiVersion = 2;
+/// (CalibrationOptions::gains, MechanismType::chain, ActuatedConstraint). Version 3: the
+/// measurement's layout (reflector points boxed), constraints built on a PoseSeries, the
+/// optional RowRangeEvaluation interface of constraints, limb-declared six-limb platforms.
+inline constexpr int kPluginAbiVersion = 3;
 
 /// The name of the entry point the host looks up.
 inline constexpr const char* kPluginEntryPointName = "pkmcal_plugin_descriptor";
