@@ -245,6 +245,33 @@ inline void ChainBlock(const double* ambient, const double* P, double* out) {
   }
 }
 
+// One row of one block into the term's tangent row: the shapes of nearly every block (a
+// scalar, a point, a unit vector, a direction in a plane) with sizes known to the compiler,
+// any other by the general loops (the same sums in the same order). A shape wider than the
+// term (N) never occurs and is not instantiated (GCC's -Warray-bounds would flag it).
+template <int N>
+inline void ChainRow(const BlockRows& b, const double* ambient, double* out) {
+  if (b.shape == BlockShape::kCopy1) return ChainBlock<1, 1, true>(ambient, b.P, out);
+  if (b.shape == BlockShape::kMap31) return ChainBlock<3, 1, false>(ambient, b.P, out);
+  if constexpr (N >= 2) {
+    if (b.shape == BlockShape::kCopy2) return ChainBlock<2, 2, true>(ambient, b.P, out);
+    if (b.shape == BlockShape::kMap32) return ChainBlock<3, 2, false>(ambient, b.P, out);
+  }
+  if constexpr (N >= 3) {
+    if (b.shape == BlockShape::kCopy3) return ChainBlock<3, 3, true>(ambient, b.P, out);
+  }
+  if (!b.P) {
+    for (int c = 0; c < b.t; ++c) out[c] = ambient[c];
+    return;
+  }
+  for (int c = 0; c < b.t; ++c) {
+    const double* p = b.P + static_cast<size_t>(c) * b.a;
+    double sum = 0.0;
+    for (int j = 0; j < b.a; ++j) sum += ambient[j] * p[j];
+    out[c] = sum;
+  }
+}
+
 // Adds the normal equations of `count` rows to `normal` (the lower triangle of an N x N
 // column-major matrix over the term's columns) and `gradient`: each row's tangent Jacobian
 // row by the chain rule, then its rank-one update. N known at compile time: the updates
@@ -261,37 +288,7 @@ void AccumulateRows(const BlockRows* blocks, int num_blocks, int count, const do
       const BlockRows& b = blocks[k];
       const double* ambient = b.ambient + static_cast<size_t>(i) * b.a;
       double* out = row + b.offset;
-      // The shapes of nearly every block (a scalar, a point, a unit vector, a direction in a
-      // plane) with sizes known to the compiler; any other by the general loops.
-      switch (b.shape) {
-        case BlockShape::kCopy1:
-          ChainBlock<1, 1, true>(ambient, b.P, out);
-          break;
-        case BlockShape::kCopy2:
-          ChainBlock<2, 2, true>(ambient, b.P, out);
-          break;
-        case BlockShape::kCopy3:
-          ChainBlock<3, 3, true>(ambient, b.P, out);
-          break;
-        case BlockShape::kMap32:
-          ChainBlock<3, 2, false>(ambient, b.P, out);
-          break;
-        case BlockShape::kMap31:
-          ChainBlock<3, 1, false>(ambient, b.P, out);
-          break;
-        case BlockShape::kGeneral:
-          if (!b.P) {
-            for (int c = 0; c < b.t; ++c) out[c] = ambient[c];
-            break;
-          }
-          for (int c = 0; c < b.t; ++c) {
-            const double* p = b.P + static_cast<size_t>(c) * b.a;
-            double sum = 0.0;
-            for (int j = 0; j < b.a; ++j) sum += ambient[j] * p[j];
-            out[c] = sum;
-          }
-          break;
-      }
+      ChainRow<N>(b, ambient, out);
     }
     const double r = residuals[i];
     int e = 0;

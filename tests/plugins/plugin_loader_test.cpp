@@ -46,7 +46,11 @@ std::string Message(const Topology& topology) {
 }
 
 std::string Plugin(const std::string& name) {
-  return std::string(PKMCAL_TEST_PLUGIN_DIR) + "/" + name + ".so";
+  // Appended in place: GCC 12 at -O1 flags the temporaries of a chain of operator+ with a
+  // false -Warray-bounds (an error in CI) in some unity batches.
+  std::string path = PKMCAL_TEST_PLUGIN_DIR;
+  path.append("/").append(name).append(".so");
+  return path;
 }
 
 std::string LoadError(MechanismRegistry& registry, const std::string& path) {
@@ -304,9 +308,9 @@ TEST_CASE("PluginLoader: each kind of bad plugin is refused with the file and th
                                     path, kPluginAbiVersion + 1, kPluginAbiVersion)));
   }
   SECTION("an older ABI version (catches a guard that refuses only newer versions)") {
-    // Version 2 added actuator gains (CalibrationOptions::gains, MechanismType::chain): a
-    // plugin built before them (version 1) is refused.
-    CHECK(kPluginAbiVersion == 2);
+    // Version 3 changed the measurement's layout and the constraints' pose storage: a plugin
+    // built before (version 2) is refused.
+    CHECK(kPluginAbiVersion == 3);
     const std::string path = Plugin("pkmcal_test_plugin_older_abi");
     CHECK(LoadError(registry, path) ==
           fmt::format("plugin {}: built for pkmcal plugin ABI version {}, but this pkmcal "
