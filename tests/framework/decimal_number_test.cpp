@@ -165,3 +165,20 @@ TEST_CASE("Plain decimals: signs, zeros and the forms left to from_chars") {
     CHECK(value == 7.0);
   }
 }
+
+// The bug a fuzzer found (tests/fuzz/regressions/measurement_csv/exponent-overflow.csv): an
+// exponent of ten or more digits overflowed the int it was summed in (undefined behaviour,
+// caught by UBSan) before its length was checked. Such exponents decline; from_chars reads
+// them (to infinity or zero, which the CSV reader then refuses or keeps as from_chars says).
+TEST_CASE("Plain decimals: exponents of many digits decline without overflow") {
+  double value = 0.0;
+  for (const char* text : {"1e7348016750", "0.5e-99999999999", "2E+12345", "1e99999"}) {
+    INFO(text);
+    CHECK_FALSE(ParsePlainDecimal(text, &value));
+  }
+  // Four digits are still read when the power is in range; zero takes any short exponent.
+  REQUIRE(ParsePlainDecimal("1.5e0010", &value));
+  CHECK(value == 1.5e10);
+  REQUIRE(ParsePlainDecimal("0e1234", &value));
+  CHECK(value == 0.0);
+}

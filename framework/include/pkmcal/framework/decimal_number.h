@@ -117,9 +117,11 @@ inline bool ParsePlainDecimal(std::string_view text, double* value) {
       const char* const exponent_start = p;
       int written = 0;
       for (; p != end && decimal_detail::Digit(*p) < 10; ++p) {
+        // More than 4 exponent digits decline before `written` could overflow.
+        if (p - exponent_start == 4) return false;
         written = written * 10 + static_cast<int>(decimal_detail::Digit(*p));
       }
-      if (p == exponent_start || p - exponent_start > 4) return false;
+      if (p == exponent_start) return false;
       exponent += negative_exponent ? -written : written;
     }
     if (p != end) return false;
