@@ -213,7 +213,9 @@ int ChainNumber(const std::string& name) {
   size_t first = dot;
   while (first > 0 && std::isdigit(static_cast<unsigned char>(name[first - 1]))) --first;
   if (first == dot || first == 0 || dot - first > 6) return 0;
-  return std::stoi(name.substr(first, dot - first));
+  int number = 0;  // at most six digits: no overflow, no allocation
+  for (size_t k = first; k < dot; ++k) number = 10 * number + (name[k] - '0');
+  return number;
 }
 
 }  // namespace

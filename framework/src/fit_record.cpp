@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <map>
+#include <vector>
 
 namespace pkmcal {
 
@@ -20,10 +21,16 @@ FitRecord RecordFit(const LeastSquaresProblem& problem, int data_residuals, int 
     const int end = std::min(start + origin.term_residuals, data_residuals);
     if (data_rows > 0 && origin.term_residuals % data_rows == 0) {
       const int per_row = origin.term_residuals / data_rows;
+      // The term's series, numbered in the order their first residuals come: one look-up
+      // per series, not per residual.
+      std::vector<int> number(static_cast<size_t>(std::min(per_row, end - start)));
+      for (size_t j = 0; j < number.size(); ++j) {
+        const auto key = std::make_pair(origin.term, static_cast<int>(j));
+        number[j] = series.emplace(key, static_cast<int>(series.size())).first->second;
+      }
       for (int i = start; i < end; ++i) {
         record.row[i] = (i - start) / per_row;
-        const auto key = std::make_pair(origin.term, (i - start) % per_row);
-        record.series[i] = series.emplace(key, static_cast<int>(series.size())).first->second;
+        record.series[i] = number[static_cast<size_t>((i - start) % per_row)];
       }
     }
     start = std::max(end, start + 1);
@@ -31,7 +38,7 @@ FitRecord RecordFit(const LeastSquaresProblem& problem, int data_residuals, int 
   record.parameters = problem.TangentSize();
   record.parameter_names = problem.TangentNames();
   if (record.parameters > 0) {
-    const Eigen::MatrixXd normal = problem.NormalMatrixInPlace();
+    const Eigen::MatrixXd& normal = problem.NormalMatrixInPlace();
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
     if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
       const Eigen::MatrixXd covariance =

@@ -272,29 +272,69 @@ inline void ChainRow(const BlockRows& b, const double* ambient, double* out) {
   }
 }
 
+// One block's tangent Jacobian rows for `count` rows into `rows` (N values a row, the block's
+// columns at its offset): the shape's loop chosen once per block, not once per row.
+template <int N, int A, int T, bool kIdentity>
+inline void ChainBlockRows(const BlockRows& b, int first, int count, double* rows) {
+  const double* ambient = b.ambient + static_cast<size_t>(first) * A;
+  double* out = rows + b.offset;
+  for (int i = 0; i < count; ++i) {
+    ChainBlock<A, T, kIdentity>(ambient + static_cast<size_t>(i) * A, b.P, out + i * N);
+  }
+}
+template <int N>
+inline void ChainRows(const BlockRows& b, int first, int count, double* rows) {
+  switch (b.shape) {
+    case BlockShape::kCopy1:
+      return ChainBlockRows<N, 1, 1, true>(b, first, count, rows);
+    case BlockShape::kMap31:
+      return ChainBlockRows<N, 3, 1, false>(b, first, count, rows);
+    case BlockShape::kCopy2:
+      if constexpr (N >= 2) return ChainBlockRows<N, 2, 2, true>(b, first, count, rows);
+      break;
+    case BlockShape::kMap32:
+      if constexpr (N >= 2) return ChainBlockRows<N, 3, 2, false>(b, first, count, rows);
+      break;
+    case BlockShape::kCopy3:
+      if constexpr (N >= 3) return ChainBlockRows<N, 3, 3, true>(b, first, count, rows);
+      break;
+    case BlockShape::kGeneral:
+      break;
+  }
+  for (int i = 0; i < count; ++i) {
+    ChainRow<N>(b, b.ambient + static_cast<size_t>(first + i) * b.a, rows + i * N + b.offset);
+  }
+}
+
+// Rows per chunk of the kernels below: their tangent Jacobian rows sit on the stack.
+constexpr int kKernelChunk = 64;
+
 // Adds the normal equations of `count` rows to `normal` (the lower triangle of an N x N
 // column-major matrix over the term's columns) and `gradient`: each row's tangent Jacobian
-// row by the chain rule, then its rank-one update. N known at compile time: the updates
-// unroll into straight-line code, as a hand-written solver's would.
+// row by the chain rule (block by block over a chunk of rows), then its rank-one update, row
+// after row. N known at compile time: the updates unroll into straight-line code, as a
+// hand-written solver's would.
 template <int N>
 void AccumulateRows(const BlockRows* blocks, int num_blocks, int count, const double* residuals,
                     double* normal, double* gradient) {
   // Local sums (no aliasing with the Jacobian rows: they stay in registers or the stack).
   double lower[N * (N + 1) / 2] = {};
   double g[N] = {};
-  double row[N];
-  for (int i = 0; i < count; ++i) {
-    for (int k = 0; k < num_blocks; ++k) {
-      const BlockRows& b = blocks[k];
-      const double* ambient = b.ambient + static_cast<size_t>(i) * b.a;
-      double* out = row + b.offset;
-      ChainRow<N>(b, ambient, out);
-    }
-    const double r = residuals[i];
-    int e = 0;
-    for (int c = 0; c < N; ++c) {
-      g[c] += row[c] * r;
-      for (int b = c; b < N; ++b) lower[e++] += row[b] * row[c];
+  double rows[kKernelChunk * N];
+  for (int first = 0; first < count; first += kKernelChunk) {
+    const int chunk = std::min(kKernelChunk, count - first);
+    for (int k = 0; k < num_blocks; ++k) ChainRows<N>(blocks[k], first, chunk, rows);
+    for (int i = 0; i < chunk; ++i) {
+      // A local copy: the compiler keeps the row (and the sums) in registers, as it does
+      // not for a pointer into the chunk (measured: a third more instructions per row).
+      double row[N];
+      for (int c = 0; c < N; ++c) row[c] = rows[i * N + c];
+      const double r = residuals[first + i];
+      int e = 0;
+      for (int c = 0; c < N; ++c) {
+        g[c] += row[c] * r;
+        for (int b = c; b < N; ++b) lower[e++] += row[b] * row[c];
+      }
     }
   }
   int e = 0;

@@ -50,14 +50,16 @@ bool Converged(const Eigen::VectorXd& step, double rms_before, double rms_after,
 }
 
 // Solves the normal equations A x = b robustly: Cholesky (LDLT), or QR when it is not
-// positive definite.
-Eigen::VectorXd SolveNormal(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
-  if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
-    Eigen::VectorXd x = ldlt.solve(b);
-    if (x.allFinite()) return x;
+// positive definite. `ldlt` is the caller's, reused from step to step (its storage, not its
+// values: each call factorises A afresh).
+void SolveNormal(const Eigen::MatrixXd& A, const Eigen::VectorXd& b,
+                 Eigen::LDLT<Eigen::MatrixXd>* ldlt, Eigen::VectorXd* x) {
+  ldlt->compute(A);
+  if (ldlt->info() == Eigen::Success && ldlt->isPositive()) {
+    *x = ldlt->solve(b);
+    if (x->allFinite()) return;
   }
-  return A.colPivHouseholderQr().solve(b);
+  *x = A.colPivHouseholderQr().solve(b);
 }
 
 // The RMS the optimizer's decisions use: the plain RMS, or with a robust loss the merit RMS of
@@ -109,17 +111,19 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
   summary.message = "max-iterations";
   Eigen::MatrixXd weighted_normal;
   Eigen::VectorXd weighted_gradient, step;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
   while (summary.iterations < options.max_iterations) {
     // Eqs. (11), (15): the full Gauss-Newton step, in the tangent space.
     if (robust) {
       const LeastSquaresProblem::EvaluationRef evaluation = problem.EvaluateInPlace();
       WeightedNormal(problem, evaluation.residuals, evaluation.jacobian, &weighted_normal,
                      &weighted_gradient);
-      step = -SolveNormal(weighted_normal, weighted_gradient);
+      SolveNormal(weighted_normal, weighted_gradient, &ldlt, &step);
     } else {
       const LeastSquaresProblem::NormalRef equations = problem.NormalEquationsInPlace();
-      step = -SolveNormal(equations.normal, equations.gradient);
+      SolveNormal(equations.normal, equations.gradient, &ldlt, &step);
     }
+    step = -step;
     if (!step.allFinite()) {
       summary.termination = Termination::kFailure;
       summary.message = "non-finite Gauss-Newton step";
@@ -208,6 +212,8 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
   // nearly linear near their start but ill-conditioned (scaled normal-matrix condition up to
   // ~1e8): a large initial damping would throttle the weak directions for many iterations,
   // so start almost at Gauss-Newton and let rejected steps raise it.
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
+  Eigen::VectorXd step;
   double lambda = 1e-9;
   double nu = 2.0;
   int rejections = 0;
@@ -216,7 +222,8 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
         JtJ.diagonal().cwiseMax(1e-12 * std::max(JtJ.diagonal().maxCoeff(), 1e-300));
     Eigen::MatrixXd A = JtJ;
     A.diagonal() += lambda * scaling;
-    const Eigen::VectorXd step = -SolveNormal(A, g);
+    SolveNormal(A, g, &ldlt, &step);
+    step = -step;
     if (!step.allFinite()) {
       summary.termination = Termination::kFailure;
       summary.message = "non-finite Levenberg-Marquardt step";
