@@ -59,6 +59,10 @@ void LeastSquaresProblem::AddTermOnBlocks(std::shared_ptr<const Constraint> cons
 
 void LeastSquaresProblem::SetFree(const std::string& block_name) {
   if (std::find(free_names_.begin(), free_names_.end(), block_name) != free_names_.end()) return;
+  if (free_names_.empty()) {  // room for a sub-problem's blocks at once, not a regrowth each
+    free_names_.reserve(8);
+    free_blocks_.reserve(8);
+  }
   free_blocks_.push_back(&store_->Get(block_name));
   free_names_.push_back(block_name);
   Reindex();

@@ -9,7 +9,11 @@
 namespace pkmcal {
 
 ParameterBlock& ParameterStore::Add(ParameterBlock block) {
-  if (index_.count(block.name)) throw Error(fmt::format("parameter block '{}' exists", block.name));
+  // One look-up: where the name would go, reused to insert it.
+  const auto at = index_.lower_bound(block.name);
+  if (at != index_.end() && at->first == block.name) {
+    throw Error(fmt::format("parameter block '{}' exists", block.name));
+  }
   if (!block.manifold) block.manifold = std::make_shared<EuclideanManifold>(block.value.size());
   if (block.manifold->AmbientSize() != block.value.size()) {
     throw Error(fmt::format("parameter block '{}': {} values for a {} of ambient size {}",
@@ -22,7 +26,7 @@ ParameterBlock& ParameterStore::Add(ParameterBlock block) {
   names_.push_back(block.name);
   auto owned = std::make_unique<ParameterBlock>(std::move(block));
   ParameterBlock& ref = *owned;
-  index_.emplace(ref.name, std::move(owned));
+  index_.emplace_hint(at, ref.name, std::move(owned));
   return ref;
 }
 
@@ -53,8 +57,8 @@ const ParameterBlock& ParameterStore::Get(const std::string& name) const {
 }
 
 void ParameterStore::Put(const ParameterBlock& block) {
-  if (Has(block.name)) {
-    Get(block.name).value = block.value;
+  if (const auto it = index_.find(block.name); it != index_.end()) {
+    it->second->value = block.value;
   } else {
     Add(block);
   }
