@@ -127,10 +127,19 @@ const std::vector<std::string>& LeastSquaresProblem::TangentNames() const {
   if (tangent_names_valid_) return tangent_names_;
   std::vector<std::string>& names = tangent_names_;
   names.clear();
+  names.reserve(static_cast<size_t>(tangent_size_));
   for (const ParameterBlock* block : free_blocks_) {
     const int n = block->manifold->TangentSize();
     for (int k = 0; k < n; ++k) {
-      names.push_back(n == 1 ? block->name : fmt::format("{}[{}]", block->name, k + 1));
+      if (n == 1) {
+        names.push_back(block->name);
+        continue;
+      }
+      // "limb1.n[2]", by hand: formed for every sub-problem's report.
+      std::string name;
+      name.reserve(block->name.size() + 4);
+      name.append(block->name).append(1, '[').append(std::to_string(k + 1)).append(1, ']');
+      names.push_back(std::move(name));
     }
   }
   tangent_names_valid_ = true;
