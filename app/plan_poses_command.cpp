@@ -1,5 +1,6 @@
 // `pkmcal plan-poses`: the N configurations to measure that determine the mechanism's
-// calibration plan best (D-optimality per sub-problem, pose_selection.h), with the predicted
+// calibration plan best (the predicted pose error over the candidates, from a D-optimal start:
+// pose_selection.h), with the predicted
 // accuracy of the chosen set beside a regular grid of the same size (docs/pose-planning.md).
 
 #include <fmt/format.h>
@@ -29,7 +30,7 @@ int DefaultCandidateLevels(int actuators) {
 }
 
 struct DesignSummary {
-  std::string source = "d-optimal";  // how the set was found
+  std::string source = "i-optimal";  // how the set was found
   bool determined = false;
   std::string undetermined;  // the part it does not determine, if any
   int rows = 0;
@@ -140,7 +141,8 @@ int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& opti
   plan_options.refine = !options.seed_only;
   const std::string plan_name = options.seed_only ? "staged steps" : "whole plan";
   progress.Update("linearising the plan", 0, 1);
-  const std::vector<DesignPart> design = PlanDesign(mechanism, usable, plan_options);
+  // The pose weights of the criterion at every usable candidate (the prediction's inputs).
+  const std::vector<DesignPart> design = PlanDesign(mechanism, usable, plan_options, usable);
   std::string neediest;
   const int needed = RowsNeeded(design, &neediest);
   if (options.count < needed) {
@@ -162,7 +164,7 @@ int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& opti
   selection.progress = [&](const std::string& phase, int done, int total) {
     progress.Update(phase, done, total);
   };
-  std::vector<int> chosen = SelectDOptimal(design, options.count, random, selection);
+  std::vector<int> chosen = SelectPoseOptimal(design, options.count, random, selection);
   std::string undetermined;
   if (!DesignDetermines(design, chosen, &undetermined)) {
     throw Error(
@@ -219,7 +221,7 @@ int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& opti
   }
   const std::vector<std::string> comments = {
       fmt::format("pkmcal plan-poses: {} rows for the {} {} of {}, chosen from {} ({}), "
-                  "D-optimal per sub-problem, seed {}",
+                  "I-optimal from a D-optimal start, seed {}",
                   options.count, mechanism.name(), plan_name,
                   Printable(options.model, options.model.size()), source, screened, options.seed),
       fmt::format("{} set; predicted position sigma rms {:.4g} m over the {} usable candidates "
@@ -254,7 +256,7 @@ int RunPlanPoses(const MechanismRegistry& registry, const PlanPosesOptions& opti
   line("grid", grid_summary);
   if (chosen_summary.source == "grid") {
     fmt::print(
-        "the regular grid is predicted no less accurate than the D-optimal set: it is "
+        "the regular grid is predicted no less accurate than the planned set: it is "
         "the one written\n");
   }
   return 0;

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "pkmcal/framework/calibration_plan.h"
 #include "pkmcal/framework/error.h"
@@ -30,6 +31,7 @@ struct ScaledPart {
   double weight = 1.0;
   Eigen::MatrixXd base;
   std::vector<Eigen::MatrixXd> rows;
+  Eigen::MatrixXd position, orientation;  // the pose weights in the scaled coordinates
 };
 
 std::vector<ScaledPart> Scale(const std::vector<DesignPart>& parts) {
@@ -52,6 +54,13 @@ std::vector<ScaledPart> Scale(const std::vector<DesignPart>& parts) {
     s.weight = part.weight;
     s.base = Eigen::MatrixXd::Zero(n, n);
     if (part.base.size()) s.base = inverse.asDiagonal() * part.base * inverse.asDiagonal();
+    // theta = diag(1/d) theta_scaled, so trace(A M^-1) = trace(A_s M_s^-1), A_s = D A D.
+    if (part.position_weight.rows() == n) {
+      s.position = inverse.asDiagonal() * part.position_weight * inverse.asDiagonal();
+    }
+    if (part.orientation_weight.rows() == n) {
+      s.orientation = inverse.asDiagonal() * part.orientation_weight * inverse.asDiagonal();
+    }
     for (const Eigen::MatrixXd& J : part.rows) {
       Eigen::MatrixXd scaled_rows(J.rows(), n);
       if (J.size()) scaled_rows = J * inverse.asDiagonal();
@@ -270,6 +279,143 @@ std::vector<int> SelectDOptimal(const std::vector<DesignPart>& parts, int count,
   return chosen;
 }
 
+namespace {
+
+// A part's I-weight in scaled coordinates, P + L^2 O; empty without pose weights.
+Eigen::MatrixXd PoseWeight(const ScaledPart& part, double orientation_length) {
+  if (part.position.rows() != part.n || part.n == 0) return {};
+  Eigen::MatrixXd a = part.position;
+  if (orientation_length != 0.0 && part.orientation.rows() == part.n) {
+    a += orientation_length * orientation_length * part.orientation;
+  }
+  return a;
+}
+
+}  // namespace
+
+double PoseCriterion(const std::vector<DesignPart>& parts, const std::vector<int>& chosen,
+                     double orientation_length) {
+  double sum = 0.0;
+  for (const ScaledPart& part : Scale(parts)) {
+    const Eigen::MatrixXd a = PoseWeight(part, orientation_length);
+    if (a.size() == 0) continue;
+    const Eigen::LLT<Eigen::MatrixXd> llt(Information(part, chosen));
+    if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+    sum += llt.solve(a).trace();
+  }
+  return sum;
+}
+
+std::vector<int> SelectPoseOptimal(const std::vector<DesignPart>& parts, int count,
+                                   RandomStream& random, const SelectionOptions& options) {
+  std::vector<int> chosen = SelectDOptimal(parts, count, random, options);
+  const std::vector<ScaledPart> scaled = Scale(parts);
+  std::vector<size_t> weighed;  // the parts with pose weights
+  std::vector<Eigen::MatrixXd> weight(scaled.size());
+  for (size_t l = 0; l < scaled.size(); ++l) {
+    weight[l] = PoseWeight(scaled[l], options.orientation_length);
+    if (weight[l].size()) weighed.push_back(l);
+  }
+  const int candidates = static_cast<int>(CandidateCount(parts));
+  if (weighed.empty() || count <= 0 || count >= candidates) return chosen;
+  std::vector<Eigen::MatrixXd> information(scaled.size()), inverse(scaled.size());
+  const auto value = [&]() {
+    double sum = 0.0;
+    for (const size_t l : weighed) sum += (weight[l] * inverse[l]).trace();
+    return sum;
+  };
+  for (const size_t l : weighed) {
+    information[l] = Information(scaled[l], chosen);
+    inverse[l] = Inverse(information[l]);
+  }
+  double current = value();
+  std::vector<char> taken(static_cast<size_t>(candidates), 0);
+  for (const int i : chosen) taken[static_cast<size_t>(i)] = 1;
+  const auto block = [&](size_t l, int i) -> const Eigen::MatrixXd& {
+    return scaled[l].rows[static_cast<size_t>(i)];
+  };
+  for (int pass = 0; pass < options.max_passes; ++pass) {
+    if (options.progress) options.progress("pose exchange", pass, options.max_passes);
+    std::vector<size_t> order(chosen.size());
+    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+    for (size_t k = order.size(); k > 1; --k) {
+      const auto r = static_cast<size_t>(random.Uniform() * static_cast<double>(k));
+      std::swap(order[k - 1], order[std::min(r, k - 1)]);
+    }
+    bool improved = false;
+    for (const size_t position : order) {
+      const int i = chosen[position];
+      // Without row i (Woodbury): M_-^-1 = M^-1 + W^T (I - W U^T)^-1 W, W = U M^-1.
+      std::vector<Eigen::MatrixXd> without(scaled.size());
+      bool ok = true;
+      double removed = 0.0;
+      for (const size_t l : weighed) {
+        const Eigen::MatrixXd& U = block(l, i);
+        if (U.rows() == 0) {
+          without[l] = inverse[l];
+        } else {
+          const Eigen::MatrixXd W = U * inverse[l];
+          Eigen::MatrixXd K = -W * U.transpose();
+          K.diagonal().array() += 1.0;
+          const Eigen::LLT<Eigen::MatrixXd> llt(K);
+          if (llt.info() != Eigen::Success) {
+            ok = false;
+            break;
+          }
+          without[l] = inverse[l] + W.transpose() * llt.solve(W);
+        }
+        removed += (weight[l] * without[l]).trace();
+      }
+      if (!ok) continue;
+      // Adding V to M_-: the trace falls by trace((I + V M_-^-1 V^T)^-1 V M_-^-1 A M_-^-1 V^T).
+      int best = -1;
+      double best_value = current * (1.0 - 1e-9);
+      for (int j = 0; j < candidates; ++j) {
+        if (taken[static_cast<size_t>(j)]) continue;
+        double v = removed;
+        for (const size_t l : weighed) {
+          const Eigen::MatrixXd& V = block(l, j);
+          if (V.rows() == 0) continue;
+          const Eigen::MatrixXd W = V * without[l];
+          Eigen::MatrixXd G = W * V.transpose();
+          G.diagonal().array() += 1.0;
+          const Eigen::MatrixXd H = W * weight[l] * W.transpose();
+          const Eigen::LLT<Eigen::MatrixXd> llt(G);
+          v -= llt.solve(H).trace();
+        }
+        if (v < best_value) {
+          best_value = v;
+          best = j;
+        }
+      }
+      if (best < 0) continue;
+      // Taken only if, recomputed from the updated matrices, the criterion falls and every
+      // part (the weightless ones too) stays determined.
+      std::vector<int> trial = chosen;
+      trial[position] = best;
+      if (!DesignDetermines(parts, trial)) continue;
+      std::vector<Eigen::MatrixXd> updated = information, updated_inverse = inverse;
+      double after = 0.0;
+      for (const size_t l : weighed) {
+        updated[l] = Information(scaled[l], trial);
+        updated_inverse[l] = Inverse(updated[l]);
+        after += (weight[l] * updated_inverse[l]).trace();
+      }
+      if (!(after < current * (1.0 - 1e-9))) continue;
+      improved = true;
+      taken[static_cast<size_t>(i)] = 0;
+      taken[static_cast<size_t>(best)] = 1;
+      chosen = std::move(trial);
+      information = std::move(updated);
+      inverse = std::move(updated_inverse);
+      current = after;
+    }
+    if (!improved) break;
+  }
+  std::sort(chosen.begin(), chosen.end());
+  return chosen;
+}
+
 bool DesignDetermines(const std::vector<DesignPart>& parts, const std::vector<int>& chosen,
                       std::string* which) {
   const std::vector<ScaledPart> scaled = Scale(parts);
@@ -336,11 +482,13 @@ CandidateScreen ScreenCandidates(const Mechanism& mechanism,
 
 namespace {
 
-using StageVisitor = std::function<void(int order, const Stage& stage, const ParameterStore& before,
-                                        std::vector<SubProblem>& parts)>;
+using StageVisitor =
+    std::function<void(int order, const Stage& stage, bool final, const ParameterStore& before,
+                       std::vector<SubProblem>& parts)>;
 
 // Runs the plan on `data` stage by stage (Gauss-Newton from the machine's geometry), calling
-// `visit` after each stage's solve, before its write-back. Returns the final parameters.
+// `visit` after each stage's solve, before its write-back; `final`: the stage writes a block
+// no later stage writes. Returns the final parameters.
 std::unique_ptr<ParameterStore> RunStages(const Mechanism& mechanism,
                                           const std::shared_ptr<const MeasurementSet>& data,
                                           const CalibrationOptions& options,
@@ -349,9 +497,18 @@ std::unique_ptr<ParameterStore> RunStages(const Mechanism& mechanism,
   if (!plan) throw Error(fmt::format("the {} mechanism has no calibration plan", mechanism.name()));
   std::unique_ptr<ParameterStore> parameters = CopyStore(plan->initial());
   GaussNewtonOptimizer optimizer;
-  int order = 0;
-  for (const int index : plan->Order()) {
-    const Stage& stage = plan->stages()[static_cast<size_t>(index)];
+  const std::vector<int> stages = plan->Order();
+  for (size_t order = 0; order < stages.size(); ++order) {
+    const Stage& stage = plan->stages()[static_cast<size_t>(stages[order])];
+    bool is_final = false;
+    for (const std::string& block : stage.produces) {
+      bool later = false;
+      for (size_t s = order + 1; s < stages.size() && !later; ++s) {
+        const std::vector<std::string>& p = plan->stages()[static_cast<size_t>(stages[s])].produces;
+        later = std::find(p.begin(), p.end(), block) != p.end();
+      }
+      is_final |= !later;
+    }
     std::vector<SubProblem> parts = stage.build(*parameters);
     for (SubProblem& part : parts) {
       if (!part.problem) {
@@ -359,10 +516,68 @@ std::unique_ptr<ParameterStore> RunStages(const Mechanism& mechanism,
       }
       if (part.problem->TangentSize() > 0) optimizer.Solve(*part.problem, SolverOptions{});
     }
-    visit(order++, stage, *parameters, parts);
+    visit(static_cast<int>(order), stage, is_final, *parameters, parts);
     for (SubProblem& part : parts) part.write_back(*part.blocks, *parameters);
   }
   return parameters;
+}
+
+// Finite-difference step (m or rad) of the pose sensitivities.
+constexpr double kPoseStep = 1e-6;
+
+// The pose weights of `part` (solved, not yet written back into `before`) at `at`, where the
+// machine's poses are `poses` (nothing: skipped): mean over the inputs of D^T D for the
+// position and the orientation rows of D = dT/dtheta, theta the part's tangent coordinates
+// (each moved by +-kPoseStep, written back into a copy of the plan's parameters). An input
+// where a moved machine's forward kinematics fails is left out.
+void PoseWeights(const Mechanism& mechanism, const ParameterStore& before, SubProblem& part,
+                 const std::vector<Eigen::VectorXd>& at,
+                 const std::vector<std::optional<Pose>>& poses, DesignPart& design) {
+  LeastSquaresProblem& problem = *part.problem;
+  const int n = problem.TangentSize();
+  std::vector<Eigen::MatrixXd> D(at.size(), Eigen::MatrixXd::Zero(6, n));
+  std::vector<char> ok(at.size(), 0);
+  for (size_t x = 0; x < at.size(); ++x) ok[x] = poses[x].has_value();
+  const std::vector<Eigen::VectorXd> state = problem.SaveState();
+  for (int k = 0; k < n; ++k) {
+    std::unique_ptr<Mechanism> moved[2];
+    for (int side = 0; side < 2; ++side) {
+      problem.RestoreState(state);
+      Eigen::VectorXd delta = Eigen::VectorXd::Zero(n);
+      delta[k] = side == 0 ? kPoseStep : -kPoseStep;
+      problem.Plus(delta);
+      std::unique_ptr<ParameterStore> store = CopyStore(before);
+      part.write_back(*part.blocks, *store);
+      moved[side] = mechanism.WithParameters(*store);
+    }
+    for (size_t x = 0; x < at.size(); ++x) {
+      if (!ok[x]) continue;
+      const ForwardKinematicsResult plus = SolveForwardKinematicsFrom(*moved[0], at[x], *poses[x]);
+      const ForwardKinematicsResult minus = SolveForwardKinematicsFrom(*moved[1], at[x], *poses[x]);
+      if (!plus.converged() || !minus.converged()) {
+        ok[x] = 0;
+        continue;
+      }
+      D[x].col(k) = PoseDifference(minus.pose, plus.pose) / (2 * kPoseStep);
+    }
+  }
+  problem.RestoreState(state);
+  design.position_weight = Eigen::MatrixXd::Zero(n, n);
+  design.orientation_weight = Eigen::MatrixXd::Zero(n, n);
+  int used = 0;
+  for (size_t x = 0; x < at.size(); ++x) {
+    if (!ok[x]) continue;
+    design.position_weight.noalias() += D[x].topRows(3).transpose() * D[x].topRows(3);
+    design.orientation_weight.noalias() += D[x].bottomRows(3).transpose() * D[x].bottomRows(3);
+    ++used;
+  }
+  if (used == 0) {
+    design.position_weight.resize(0, 0);
+    design.orientation_weight.resize(0, 0);
+    return;
+  }
+  design.position_weight /= used;
+  design.orientation_weight /= used;
 }
 
 std::shared_ptr<MeasurementSet> Measure(const Mechanism& mechanism,
@@ -380,69 +595,64 @@ std::shared_ptr<MeasurementSet> Measure(const Mechanism& mechanism,
 
 std::vector<DesignPart> PlanDesign(const Mechanism& mechanism,
                                    const std::vector<Eigen::VectorXd>& candidates,
-                                   const CalibrationOptions& options) {
+                                   const CalibrationOptions& options,
+                                   const std::vector<Eigen::VectorXd>& validation) {
+  std::vector<std::optional<Pose>> poses;
+  for (const Eigen::VectorXd& x : validation) {
+    const ForwardKinematicsResult fk = SolveForwardKinematics(mechanism, x);
+    poses.push_back(fk.converged() ? std::optional<Pose>(fk.pose) : std::nullopt);
+  }
   std::vector<int> configuration;
   const std::shared_ptr<MeasurementSet> data =
       Measure(mechanism, candidates, 0.0, 1, &configuration);
   const int rows = static_cast<int>(data->rows.size());
   if (rows == 0) throw Error("pose selection: no candidate is reachable");
   std::vector<DesignPart> design;
-  std::vector<std::vector<std::string>> produced;  // per stage run, its produces
-  std::vector<int> stage_of;                       // per design part, its stage run
-  RunStages(
-      mechanism, data, options,
-      [&](int order, const Stage& stage, const ParameterStore&, std::vector<SubProblem>& parts) {
-        produced.push_back(stage.produces);
-        for (const SubProblem& part : parts) {
-          const LeastSquaresProblem& problem = *part.problem;
-          DesignPart d;
-          d.label = fmt::format("stage '{}', {}", stage.name, part.label);
-          d.parameters = problem.TangentSize();
-          if (d.parameters == 0) continue;
-          Eigen::VectorXd r;
-          Eigen::MatrixXd J;
-          problem.Evaluate(&r, &J);
-          const std::vector<int> row_of = problem.ResidualRows(rows);
-          std::vector<std::vector<int>> members(static_cast<size_t>(rows));
-          std::vector<int> other;
-          for (size_t k = 0; k < row_of.size(); ++k) {
-            (row_of[k] >= 0 ? members[static_cast<size_t>(row_of[k])] : other)
-                .push_back(static_cast<int>(k));
-          }
-          d.residuals_per_row = static_cast<int>(members[0].size());
-          if (d.residuals_per_row == 0) {
-            throw Error(
-                fmt::format("{}: its residuals are not stacked row by row, so the rows' share of "
-                            "its information is unknown",
-                            d.label));
-          }
-          d.base = Eigen::MatrixXd::Zero(d.parameters, d.parameters);
-          for (const int k : other) d.base.noalias() += J.row(k).transpose() * J.row(k);
-          d.rows.assign(candidates.size(), Eigen::MatrixXd(0, d.parameters));
-          for (int row = 0; row < rows; ++row) {
-            const std::vector<int>& m = members[static_cast<size_t>(row)];
-            Eigen::MatrixXd block(static_cast<Eigen::Index>(m.size()), d.parameters);
-            for (size_t k = 0; k < m.size(); ++k)
-              block.row(static_cast<Eigen::Index>(k)) = J.row(m[k]);
-            d.rows[static_cast<size_t>(configuration[static_cast<size_t>(row)])] = std::move(block);
-          }
-          design.push_back(std::move(d));
-          stage_of.push_back(order);
-        }
-      });
-  // Weight 1 for the parts of stages that write a block no later stage writes.
-  for (size_t k = 0; k < design.size(); ++k) {
-    const size_t own = static_cast<size_t>(stage_of[k]);
-    bool is_final = false;
-    for (const std::string& block : produced[own]) {
-      bool later = false;
-      for (size_t s = own + 1; s < produced.size() && !later; ++s) {
-        later = std::find(produced[s].begin(), produced[s].end(), block) != produced[s].end();
-      }
-      is_final |= !later;
-    }
-    design[k].weight = is_final ? 1.0 : 0.0;
-  }
+  RunStages(mechanism, data, options,
+            [&](int, const Stage& stage, bool final, const ParameterStore& before,
+                std::vector<SubProblem>& parts) {
+              for (SubProblem& part : parts) {
+                const LeastSquaresProblem& problem = *part.problem;
+                DesignPart d;
+                d.label = fmt::format("stage '{}', {}", stage.name, part.label);
+                d.parameters = problem.TangentSize();
+                if (d.parameters == 0) continue;
+                Eigen::VectorXd r;
+                Eigen::MatrixXd J;
+                problem.Evaluate(&r, &J);
+                const std::vector<int> row_of = problem.ResidualRows(rows);
+                std::vector<std::vector<int>> members(static_cast<size_t>(rows));
+                std::vector<int> other;
+                for (size_t k = 0; k < row_of.size(); ++k) {
+                  (row_of[k] >= 0 ? members[static_cast<size_t>(row_of[k])] : other)
+                      .push_back(static_cast<int>(k));
+                }
+                d.residuals_per_row = static_cast<int>(members[0].size());
+                if (d.residuals_per_row == 0) {
+                  throw Error(fmt::format(
+                      "{}: its residuals are not stacked row by row, so the rows' share of "
+                      "its information is unknown",
+                      d.label));
+                }
+                d.base = Eigen::MatrixXd::Zero(d.parameters, d.parameters);
+                for (const int k : other) d.base.noalias() += J.row(k).transpose() * J.row(k);
+                d.rows.assign(candidates.size(), Eigen::MatrixXd(0, d.parameters));
+                for (int row = 0; row < rows; ++row) {
+                  const std::vector<int>& m = members[static_cast<size_t>(row)];
+                  Eigen::MatrixXd block(static_cast<Eigen::Index>(m.size()), d.parameters);
+                  for (size_t k = 0; k < m.size(); ++k)
+                    block.row(static_cast<Eigen::Index>(k)) = J.row(m[k]);
+                  d.rows[static_cast<size_t>(configuration[static_cast<size_t>(row)])] =
+                      std::move(block);
+                }
+                // Weight 1 for the parts of stages that write a block no later stage writes.
+                d.weight = final ? 1.0 : 0.0;
+                if (final && !validation.empty()) {
+                  PoseWeights(mechanism, before, part, validation, poses, d);
+                }
+                design.push_back(std::move(d));
+              }
+            });
   return design;
 }
 
@@ -453,7 +663,7 @@ std::vector<std::vector<double>> PlanNoise(const Mechanism& mechanism,
   const std::shared_ptr<MeasurementSet> data = Measure(mechanism, candidates, sigma, seed, nullptr);
   std::vector<std::vector<double>> noise;
   RunStages(mechanism, data, options,
-            [&](int, const Stage&, const ParameterStore&, std::vector<SubProblem>& parts) {
+            [&](int, const Stage&, bool, const ParameterStore&, std::vector<SubProblem>& parts) {
               std::vector<double> stage_noise;
               for (const SubProblem& part : parts) {
                 const int n = part.problem->TangentSize();
@@ -476,7 +686,7 @@ std::vector<PoseSigma> PredictDesign(const Mechanism& mechanism,
   CovarianceTracker tracker;
   const std::unique_ptr<ParameterStore> parameters = RunStages(
       mechanism, data, options,
-      [&](int order, const Stage& stage, const ParameterStore& before,
+      [&](int order, const Stage& stage, bool, const ParameterStore& before,
           std::vector<SubProblem>& parts) {
         const std::vector<double> none;
         tracker.AddStage(

@@ -66,19 +66,19 @@ for key in ("chosen", "grid"):
         assert 0 < s[q]["mean"] <= s[q]["rms"] <= s[q]["max"], (key, q, s[q])
     assert s["poses"] == 729 and s["fk_failures"] == 0, s
 # Measured: 0.95 (docs/pose-planning.md); the D-optimal set itself, not the grid fallback.
-assert j["chosen"]["source"] == "d-optimal" and j["grid"]["source"] == "grid", j
+assert j["chosen"]["source"] == "i-optimal" and j["grid"]["source"] == "grid", j
 assert j["chosen"]["position_sigma_m"]["rms"] < 0.97 * j["grid"]["position_sigma_m"]["rms"], j
 assert j["chosen"]["d_criterion"] > j["grid"]["d_criterion"], j
 '; then pass "3-PRS chosen predicts better than the 3x3x3 grid"; else fail "3-PRS json" "see above"; fi
 
-# --seed-only on the 3-PRS: the D-optimal set predicts 4 % worse in position than the grid
-# (docs/pose-planning.md), so the grid is what is written, and said so.
+# --seed-only on the 3-PRS: the D-optimal set alone predicts 4 % worse in position than the grid;
+# the pose-error exchanges bring it 3 % below (docs/pose-planning.md), so it is what is written.
 run "$PKMCAL" plan-poses --model 3-PRS.json --count 27 --out qs.csv --json --seed-only
 cp "$OUT" prs_seed.json
 if [ "$STATUS" -eq 0 ] && json_holds prs_seed.json '
-assert j["chosen"]["source"] == "grid", j
-assert j["chosen"]["position_sigma_m"] == j["grid"]["position_sigma_m"], j
-' && [ "$(grep -vc '^#' qs.csv)" -eq 28 ]; then pass "3-PRS --seed-only: the grid kept where it predicts better"; else
+assert j["chosen"]["source"] == "i-optimal", j
+assert j["chosen"]["position_sigma_m"]["rms"] < j["grid"]["position_sigma_m"]["rms"], j
+' && [ "$(grep -vc '^#' qs.csv)" -eq 28 ]; then pass "3-PRS --seed-only: the planned set predicts better than the grid"; else
   fail "3-PRS --seed-only" "status $STATUS: $(stderr_text)"; fi
 
 # Linear in sigma: 4x the noise, 4x the predicted sigma (same seed, same search).
@@ -116,7 +116,7 @@ cp "$OUT" ups.json
 if [ "$STATUS" -eq 0 ] && json_holds ups.json '
 assert j["chosen"]["rows"] == 40 and j["chosen"]["poses"] == 729, j
 # Measured: 0.70 in position and orientation (docs/pose-planning.md).
-assert j["chosen"]["source"] == "d-optimal", j
+assert j["chosen"]["source"] == "i-optimal", j
 assert j["chosen"]["position_sigma_m"]["rms"] < 0.8 * j["grid"]["position_sigma_m"]["rms"], j
 assert j["chosen"]["orientation_sigma_rad"]["rms"] < 0.8 * j["grid"]["orientation_sigma_rad"]["rms"], j
 '; then pass "6-UPS: chosen predicts better than the grid"; else fail "6-UPS" "status $STATUS: $(stderr_text)"; fi

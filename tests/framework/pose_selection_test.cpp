@@ -2,8 +2,10 @@
 // by hand, and against a brute-force search over every subset.
 #include "pkmcal/framework/pose_selection.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "pkmcal/framework/error.h"
@@ -168,4 +170,56 @@ TEST_CASE("RegularDesign puts the grid on the nearest candidates and tops it up"
   }
   CHECK(on_grid == 9);
   for (size_t k = 1; k < design.size(); ++k) CHECK(design[k - 1] < design[k]);
+}
+
+TEST_CASE(
+    "Pose-optimal (I-optimal) selection: the criterion by hand, the search against every "
+    "subset",
+    "[pose-selection]") {
+  // A line fit y = a + b x with its prediction's mean squared error over validation points v:
+  // trace(A M^-1), A = mean_v [1 v]^T [1 v]. With the rows x = -1 and 1, M = diag(2, 2), and
+  // over v = -1, 0, 1, A = diag(1, 2/3): the criterion is 1/2 + 1/3 = 5/6 (ridge aside).
+  DesignPart part = Polynomial(Even(5), 1);
+  part.position_weight = Eigen::MatrixXd::Zero(2, 2);
+  for (const double v : {-1.0, 0.0, 1.0}) {
+    Eigen::Vector2d d(1.0, v);
+    part.position_weight += d * d.transpose() / 3.0;
+  }
+  part.orientation_weight = Eigen::MatrixXd::Zero(2, 2);
+  CHECK(PoseCriterion({part}, {0, 4}) == Approx(5.0 / 6.0).epsilon(1e-6));
+  // The orientation weight counts L^2 times: with O = A and L = 2, 5 times the position's.
+  part.orientation_weight = part.position_weight;
+  CHECK(PoseCriterion({part}, {0, 4}, 2.0) == Approx(5.0 * 5.0 / 6.0).epsilon(1e-6));
+  part.orientation_weight.setZero();
+  // A quadratic over 9 points, validation weighted toward x = 0.5: the search's 4 rows must be
+  // the best 4-subset of an exhaustive search with the criterion formed directly.
+  DesignPart quadratic = Polynomial(Even(9), 2);
+  quadratic.position_weight = Eigen::MatrixXd::Zero(3, 3);
+  for (const double v : {0.2, 0.4, 0.5, 0.6, 0.9}) {
+    Eigen::Vector3d d(1.0, v, v * v);
+    quadratic.position_weight += d * d.transpose() / 5.0;
+  }
+  const auto direct = [&](const std::vector<int>& set) {
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    for (const int i : set)
+      M += quadratic.rows[static_cast<size_t>(i)].transpose() *
+           quadratic.rows[static_cast<size_t>(i)];
+    return (quadratic.position_weight * M.inverse()).trace();
+  };
+  double best = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 9; ++a)
+    for (int b = a + 1; b < 9; ++b)
+      for (int c = b + 1; c < 9; ++c)
+        for (int d = c + 1; d < 9; ++d) best = std::min(best, direct({a, b, c, d}));
+  RandomStream random(3);
+  const std::vector<int> chosen = SelectPoseOptimal({quadratic}, 4, random);
+  REQUIRE(chosen.size() == 4);
+  CHECK(direct(chosen) == Approx(best).epsilon(1e-9));
+  // It never does worse than the D-optimal start on its own criterion.
+  RandomStream d_random(3);
+  CHECK(direct(chosen) <= direct(SelectDOptimal({quadratic}, 4, d_random)) + 1e-12);
+  // Without pose weights: the D-optimal set.
+  RandomStream r1(5), r2(5);
+  CHECK(SelectPoseOptimal({Polynomial(Even(9), 2)}, 4, r1) ==
+        SelectDOptimal({Polynomial(Even(9), 2)}, 4, r2));
 }

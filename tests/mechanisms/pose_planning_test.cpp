@@ -88,15 +88,17 @@ TEST_CASE("27 planned poses calibrate a 3-PRS closer to the truth than the 3x3x3
   REQUIRE(screen.usable.size() == candidates.size());  // the whole cube is reachable
   CalibrationOptions options;
   options.refine = true;
-  const std::vector<DesignPart> design = PlanDesign(nominal, candidates, options);
+  const std::vector<DesignPart> design = PlanDesign(nominal, candidates, options, candidates);
   // The refinement's estimates are the calibration's result: its parts alone weigh.
   REQUIRE(design.size() == 9);  // 3 stages x 3 limbs
   for (const DesignPart& part : design) {
     CAPTURE(part.label);
     CHECK(part.weight == (part.label.find("limb-refinement") != std::string::npos ? 1.0 : 0.0));
+    CHECK(part.position_weight.rows() == (part.weight == 1.0 ? part.parameters : 0));
   }
   RandomStream random(1);
-  const std::vector<Eigen::VectorXd> planned = Pick(candidates, SelectDOptimal(design, 27, random));
+  const std::vector<Eigen::VectorXd> planned =
+      Pick(candidates, SelectPoseOptimal(design, 27, random));
   const std::vector<Eigen::VectorXd> grid27 = InputGrid(3, 3, range);
   std::vector<Eigen::VectorXd> grid108;  // the seed's identification half of the 6^3 grid
   const std::vector<Eigen::VectorXd> grid216 = InputGrid(3, 6, range);
@@ -144,4 +146,52 @@ TEST_CASE("27 planned poses calibrate a 3-PRS closer to the truth than the 3x3x3
   WARN("predicted position rms: planned " << predicted_planned << " m, grid 27 " << predicted_grid27
                                           << " m, grid 108 " << predicted_grid108 << " m");
   CHECK(predicted_planned < predicted_grid27);
+}
+
+// Not run by default: the measurements of docs/pose-planning.md's criteria table
+// (`pkmcal_tests "[.pose-planning-experiment]"`).
+TEST_CASE("pose-planning criteria against known truth", "[.pose-planning-experiment]") {
+  const prs3::Prs3Mechanism nominal(prs3::NominalGeometry(testing::NominalDesign()));
+  const double range = 0.075;
+  const std::vector<Eigen::VectorXd> candidates = InputGrid(3, 9, range);
+  CalibrationOptions options;
+  options.refine = true;
+  const std::vector<DesignPart> design = PlanDesign(nominal, candidates, options, candidates);
+  const std::vector<Eigen::VectorXd> grid27 = InputGrid(3, 3, range);
+  std::vector<Eigen::VectorXd> grid108;
+  const std::vector<Eigen::VectorXd> grid216 = InputGrid(3, 6, range);
+  for (size_t i = 0; i < grid216.size(); ++i) {
+    if (IsEvenGridCell(static_cast<int>(i), 3, 6)) grid108.push_back(grid216[i]);
+  }
+  const int draws =
+      std::getenv("PKMCAL_PLAN_DRAWS") ? std::atoi(std::getenv("PKMCAL_PLAN_DRAWS")) : 16;
+  const double noise = 1e-5;
+  const Errors grid27_errors = Measure(nominal, grid27, candidates, draws, noise);
+  const Errors grid108_errors = Measure(nominal, grid108, candidates, draws, noise);
+  const auto report = [&](const std::string& name, const std::vector<Eigen::VectorXd>& set) {
+    const Errors e = Measure(nominal, set, candidates, draws, noise);
+    int wins = 0;
+    for (int k = 0; k < draws; ++k) {
+      wins += e.position_by_draw[static_cast<size_t>(k)] <
+              grid27_errors.position_by_draw[static_cast<size_t>(k)];
+    }
+    WARN(name << ": position " << e.position * 1e6 << " um, orientation " << e.orientation * 1e6
+              << " urad, wins " << wins << "/" << draws);
+  };
+  report("grid 27", grid27);
+  report("grid 108", grid108);
+  {
+    RandomStream random(1);
+    const std::vector<int> chosen = SelectDOptimal(design, 27, random);
+    WARN("D-optimal pose criterion " << PoseCriterion(design, chosen));
+    report("D-optimal", Pick(candidates, chosen));
+  }
+  for (const double length : {0.0, 0.1, 0.2, 0.5}) {
+    RandomStream random(1);
+    SelectionOptions selection;
+    selection.orientation_length = length;
+    const std::vector<int> chosen = SelectPoseOptimal(design, 27, random, selection);
+    WARN("I-optimal pose criterion " << PoseCriterion(design, chosen));
+    report("I-optimal L=" + std::to_string(length), Pick(candidates, chosen));
+  }
 }

@@ -35,6 +35,11 @@ struct DesignPart {
   /// others, whose results only start later stages: they must be determined, but how well
   /// does not reach the calibrated machine.
   double weight = 1.0;
+  /// The pose sensitivity of the calibrated machine to this part's parameters, averaged over
+  /// the validation inputs of PlanDesign: mean of D_x^T D_x (n x n) for the position rows
+  /// (m^2 per unit of the parameters squared) and the orientation rows (rad^2) of
+  /// D_x = dT(x)/dtheta. Empty where not computed (weight 0, or no validation inputs).
+  Eigen::MatrixXd position_weight, orientation_weight;
 };
 
 /// The fewest rows with which every part can be determined: max over parts of
@@ -47,11 +52,20 @@ int RowsNeeded(const std::vector<DesignPart>& parts, std::string* which = nullpt
 /// those units (a singular part counts ~ -20.7 per missing direction instead of -inf).
 double DesignCriterion(const std::vector<DesignPart>& parts, const std::vector<int>& chosen);
 
+/// The predicted mean squared position error over the validation inputs per unit residual
+/// variance, sum over the parts with a pose weight of trace((P_l + L^2 O_l) M_l^-1)
+/// (I-optimality; P_l, O_l: position_weight, orientation_weight, L: `orientation_length`
+/// metres per radian; M_l as DesignCriterion's, with its ridge). +inf if a part is singular.
+double PoseCriterion(const std::vector<DesignPart>& parts, const std::vector<int>& chosen,
+                     double orientation_length = 0.0);
+
 /// Progress of a long search: a phase ("greedy", "exchange"), steps done and in all.
 using SelectionProgress = std::function<void(const std::string& phase, int done, int total)>;
 
 struct SelectionOptions {
   int max_passes = 30;  ///< exchange passes over the chosen rows at most
+  /// SelectPoseOptimal's orientation_length (PoseCriterion).
+  double orientation_length = 0.0;
   SelectionProgress progress;
 };
 
@@ -62,6 +76,13 @@ struct SelectionOptions {
 /// returned sorted. Throws Error if count exceeds the number of candidates.
 std::vector<int> SelectDOptimal(const std::vector<DesignPart>& parts, int count,
                                 RandomStream& random, const SelectionOptions& options = {});
+
+/// The `count` distinct candidates that minimise PoseCriterion: SelectDOptimal's set, then
+/// Fedorov exchanges on PoseCriterion (each swap the one that lowers it most) until a whole
+/// pass improves nothing, never leaving a part undetermined. Without pose weights in `parts`,
+/// SelectDOptimal's set. Sorted.
+std::vector<int> SelectPoseOptimal(const std::vector<DesignPart>& parts, int count,
+                                   RandomStream& random, const SelectionOptions& options = {});
 
 /// Whether every part's information over `chosen` (whatever its weight) is regular (scaled
 /// condition below kRankDeficientScaledCondition); otherwise `which` names the first part that is
@@ -85,11 +106,14 @@ CandidateScreen ScreenCandidates(const Mechanism& mechanism,
 /// The design of `mechanism`'s plan (CalibrationOptions: the whole plan with refine, the
 /// staged steps alone without) over `candidates`: the plan run stage by stage on noise-free
 /// measurements of the machine at every candidate (its solution is the machine itself), and
-/// each sub-problem's Jacobian split into the candidates' row blocks. Throws Error if the
-/// mechanism has no plan or a part's residuals are not stacked row by row.
+/// each sub-problem's Jacobian split into the candidates' row blocks. With `validation`
+/// inputs, the parts of weight 1 get their pose weights there (central differences of forward
+/// kinematics over each part's tangent coordinates, written back into the plan's parameters).
+/// Throws Error if the mechanism has no plan or a part's residuals are not stacked row by row.
 std::vector<DesignPart> PlanDesign(const Mechanism& mechanism,
                                    const std::vector<Eigen::VectorXd>& candidates,
-                                   const CalibrationOptions& options);
+                                   const CalibrationOptions& options,
+                                   const std::vector<Eigen::VectorXd>& validation = {});
 
 /// The noise model of the prediction: each sub-problem's residual variance (in the order
 /// the plan's stages run, then its parts), as a calibration on `candidates` measured with
