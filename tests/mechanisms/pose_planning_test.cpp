@@ -32,12 +32,13 @@ struct Errors {
 // of each seed are the same for every set of inputs of the same size), calibrated from the
 // nominal with the whole plan; errors of the calibrated machine against the truth at `at`.
 Errors Measure(const Mechanism& nominal, const std::vector<Eigen::VectorXd>& inputs,
-               const std::vector<Eigen::VectorXd>& at, int draws, double noise) {
+               const std::vector<Eigen::VectorXd>& at, int draws, double noise,
+               bool refine = true) {
   double p = 0, o = 0;
   int count = 0;
   Errors errors;
   CalibrationOptions options;
-  options.refine = true;
+  options.refine = refine;
   for (int draw = 1; draw <= draws; ++draw) {
     ExperimentOptions experiment_options;
     experiment_options.inputs = inputs;
@@ -168,25 +169,35 @@ TEST_CASE("pose-planning criteria against known truth", "[.pose-planning-experim
   const double noise = 1e-5;
   const Errors grid27_errors = Measure(nominal, grid27, candidates, draws, noise);
   const Errors grid108_errors = Measure(nominal, grid108, candidates, draws, noise);
-  const auto report = [&](const std::string& name, const std::vector<Eigen::VectorXd>& set) {
-    const Errors e = Measure(nominal, set, candidates, draws, noise);
-    int wins = 0;
-    for (int k = 0; k < draws; ++k) {
-      wins += e.position_by_draw[static_cast<size_t>(k)] <
-              grid27_errors.position_by_draw[static_cast<size_t>(k)];
+  std::vector<double> last_by_draw;
+  const auto report = [&](const std::string& name, const std::vector<Eigen::VectorXd>& set,
+                          bool refine = true, const Errors* against = nullptr) {
+    const Errors e = Measure(nominal, set, candidates, draws, noise, refine);
+    const Errors& base = against ? *against : grid27_errors;
+    int wins = 0, wins_last = 0;
+    for (size_t k = 0; k < static_cast<size_t>(draws); ++k) {
+      wins += e.position_by_draw[k] < base.position_by_draw[k];
+      if (!last_by_draw.empty()) wins_last += e.position_by_draw[k] < last_by_draw[k];
     }
     WARN(name << ": position " << e.position * 1e6 << " um, orientation " << e.orientation * 1e6
-              << " urad, wins " << wins << "/" << draws);
+              << " urad, wins " << wins << "/" << draws << " (against the previous set "
+              << wins_last << ")");
+    last_by_draw = e.position_by_draw;
   };
   report("grid 27", grid27);
   report("grid 108", grid108);
+  std::vector<int> grid27_indices;  // levels 0, 4, 8 of the 9-level candidates
+  for (int a = 0; a < 9; a += 4)
+    for (int b = 0; b < 9; b += 4)
+      for (int c = 0; c < 9; c += 4) grid27_indices.push_back(81 * a + 9 * b + c);
+  WARN("grid 27 pose criterion " << PoseCriterion(design, grid27_indices));
   {
     RandomStream random(1);
     const std::vector<int> chosen = SelectDOptimal(design, 27, random);
     WARN("D-optimal pose criterion " << PoseCriterion(design, chosen));
     report("D-optimal", Pick(candidates, chosen));
   }
-  for (const double length : {0.0, 0.1, 0.2, 0.5}) {
+  for (const double length : {0.0, 0.1}) {
     RandomStream random(1);
     SelectionOptions selection;
     selection.orientation_length = length;
@@ -194,4 +205,37 @@ TEST_CASE("pose-planning criteria against known truth", "[.pose-planning-experim
     WARN("I-optimal pose criterion " << PoseCriterion(design, chosen));
     report("I-optimal L=" + std::to_string(length), Pick(candidates, chosen));
   }
+  for (const int count : {54, 108}) {
+    RandomStream random(1);
+    const std::vector<int> chosen = SelectPoseOptimal(design, count, random);
+    WARN("I-optimal " << count << " pose criterion " << PoseCriterion(design, chosen));
+    report("I-optimal " + std::to_string(count), Pick(candidates, chosen));
+  }
+  for (const int levels : {5, 7, 11}) {
+    const std::vector<Eigen::VectorXd> other = InputGrid(3, levels, range);
+    const std::vector<DesignPart> d = PlanDesign(nominal, other, options, candidates);
+    RandomStream random(1);
+    const std::vector<int> chosen = SelectPoseOptimal(d, 27, random);
+    WARN("I-optimal from " << levels << "^3 pose criterion " << PoseCriterion(d, chosen));
+    report("I-optimal from " + std::to_string(levels) + "^3", Pick(other, chosen));
+  }
+  // The staged steps alone (--seed-only).
+  CalibrationOptions seed_options;
+  const std::vector<DesignPart> seed_design =
+      PlanDesign(nominal, candidates, seed_options, candidates);
+  const Errors seed_grid = Measure(nominal, grid27, candidates, draws, noise, false);
+  last_by_draw.clear();
+  WARN("seed-only grid 27: position " << seed_grid.position * 1e6 << " um, orientation "
+                                      << seed_grid.orientation * 1e6 << " urad");
+  {
+    RandomStream random(1);
+    report("seed-only D-optimal", Pick(candidates, SelectDOptimal(seed_design, 27, random)), false,
+           &seed_grid);
+  }
+  {
+    RandomStream random(1);
+    report("seed-only I-optimal", Pick(candidates, SelectPoseOptimal(seed_design, 27, random)),
+           false, &seed_grid);
+  }
+  report("seed-only grid 108", grid108, false, &seed_grid);
 }

@@ -2,14 +2,14 @@
 // Pose planning (`pkmcal plan-poses`, docs/pose-planning.md): which N of a set of candidate
 // configurations to measure so that a mechanism's calibration plan is best determined.
 //
-// The criterion is D-optimality per sub-problem: every sub-problem l of every stage the plan
-// runs has, at the nominal machine, an information matrix M_l(S) = sum over the chosen rows
-// i in S of J_li^T J_li (J_li: the Jacobian rows of row i's residuals); the design maximises
-// sum_l log det M_l(S). Search: greedy from the empty set, then Fedorov exchanges (swap a
-// chosen row for a candidate while the criterion rises) in an order drawn from a seeded
-// stream. Only the generic framework interfaces are used (Mechanism, CalibrationPlan,
-// CovarianceTracker, PredictPoseSigmas), so it works for every mechanism with a plan,
-// plugins included.
+// Every sub-problem l of every stage the plan runs has, at the nominal machine, an information
+// matrix M_l(S) = sum over the chosen rows i in S of J_li^T J_li (J_li: the Jacobian rows of
+// row i's residuals). The D-criterion sum_l log det M_l(S) starts the search (greedy from the
+// empty set, then Fedorov exchanges in an order drawn from a seeded stream); exchanges on the
+// predicted pose error over the workspace, sum_l trace(A_l M_l(S)^-1) (I-optimality, A_l the
+// pose weight of a final sub-problem), finish it (SelectPoseOptimal). Only the generic framework
+// interfaces are used (Mechanism, CalibrationPlan, CovarianceTracker, PredictPoseSigmas), so it
+// works for every mechanism with a plan, plugins included.
 
 #include <Eigen/Core>
 #include <functional>
