@@ -51,6 +51,7 @@ set(pkmcal_test_sources
   mechanisms/prs3_calibration_test.cpp
   mechanisms/simulation_noise_test.cpp
   mechanisms/fk_assembly_mode_test.cpp
+  mechanisms/fk_warm_start_test.cpp
   mechanisms/rps3_test.cpp
   mechanisms/ups6_test.cpp
   mechanisms/delta_test.cpp

@@ -52,8 +52,10 @@ std::string IdentifiedModelFault(const Mechanism& identified, const MeasurementS
   std::string first_failure_why;
   const Measurement* first_miss = nullptr;
   double miss = 0.0;
+  const WarmStartTrust trust = MeasuredPoseTrust(identified);
   for (const Measurement& m : data.rows) {
-    const ForwardKinematicsResult fk = SolveForwardKinematics(identified, m.inputs);
+    const ForwardKinematicsResult fk =
+        SolveForwardKinematicsNear(identified, m.inputs, m.pose, trust);
     if (!fk.converged()) {
       if (failures++ == 0) {
         first_failure = &m;
@@ -62,7 +64,8 @@ std::string IdentifiedModelFault(const Mechanism& identified, const MeasurementS
       continue;
     }
     if (size > 0.0 && !first_miss) {
-      const double error = ComputePoseError(fk.pose, m.pose).position_m;
+      // ComputePoseError's position_m, without its angles (this check needs no more).
+      const double error = (fk.pose.position - m.pose.position).norm();
       if (error > size) {
         first_miss = &m;
         miss = error;

@@ -153,6 +153,9 @@ ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
   jacobians.J_c_pose = &J;
   bool small_step = false;
   for (;;) {
+    // After a negligible step this evaluation is the last (it decides acceptance): no
+    // Jacobian is wanted.
+    jacobians.J_c_pose = small_step ? nullptr : &J;
     mechanism.EvaluateClosure(inputs, result.pose, &c, jacobians);
     result.residual_norm = c.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(result.residual_norm)) {
@@ -187,10 +190,54 @@ ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
       }
       step = -exact.solve(c);
     }
+    if (result.iterations == 0 &&
+        (step.head<3>().lpNorm<Eigen::Infinity>() > options.first_step_position ||
+         step.tail<3>().lpNorm<Eigen::Infinity>() > options.first_step_rotation)) {
+      result.status = ForwardKinematicsStatus::kNotConverged;
+      return result;
+    }
     result.pose = RetractPose(result.pose, step);
     ++result.iterations;
     small_step = step.lpNorm<Eigen::Infinity>() <= options.step_tolerance;
   }
+}
+
+WarmStartTrust MeasuredPoseTrust(const Mechanism& mechanism) {
+  WarmStartTrust trust;
+  const double size = mechanism.BaseRadius() + mechanism.PlatformRadius();
+  if (std::isfinite(size) && size > 0.0) {
+    trust.position_m = 0.1 * size;
+    trust.rotation_rad = 0.1;
+  }
+  return trust;
+}
+
+ForwardKinematicsResult SolveForwardKinematicsNear(const Mechanism& mechanism,
+                                                   const Eigen::VectorXd& inputs, const Pose& hint,
+                                                   const WarmStartTrust& trust,
+                                                   const ForwardKinematicsOptions& options) {
+  // Newton's retraction keeps the start's rotation as rotation: a hint that is no rotation
+  // (to round-off) would stay none.
+  const bool rotation = (hint.rotation.transpose() * hint.rotation - Eigen::Matrix3d::Identity())
+                            .lpNorm<Eigen::Infinity>() <= 1e-12;
+  if (rotation && trust.position_m > 0.0 && trust.rotation_rad > 0.0 && trust.max_iterations > 0) {
+    ForwardKinematicsOptions warm_options = options;
+    warm_options.max_iterations = std::min(options.max_iterations, trust.max_iterations);
+    warm_options.first_step_position = std::min(options.first_step_position, trust.position_m);
+    warm_options.first_step_rotation = std::min(options.first_step_rotation, trust.rotation_rad);
+    ForwardKinematicsResult warm =
+        SolveForwardKinematicsFrom(mechanism, inputs, hint, warm_options);
+    // converged() includes the working-assembly-mode test; the distance test keeps a hint
+    // from pulling Newton to a far root (a hint far from the model's pose starts cold).
+    // The angle between two rotations from ||A - B||_F^2 = 8 sin^2(angle / 2).
+    const double half = std::sin(0.5 * trust.rotation_rad);
+    if (warm.converged() && (warm.pose.position - hint.position).norm() <= trust.position_m &&
+        (warm.pose.rotation - hint.rotation).squaredNorm() <= 8.0 * half * half) {
+      warm.warm = true;
+      return warm;
+    }
+  }
+  return SolveForwardKinematics(mechanism, inputs, options);
 }
 
 std::optional<Eigen::MatrixXd> ForwardKinematicsJacobian(const Mechanism& mechanism,

@@ -43,11 +43,13 @@ ValidationReport ValidateModel(const Mechanism& mechanism, const MeasurementSet&
   position.reserve(data.rows.size());
   orientation.reserve(data.rows.size());
   euler.reserve(data.rows.size());
+  const WarmStartTrust trust = MeasuredPoseTrust(mechanism);
   for (const Measurement& m : data.rows) {
     RowValidation row;
     row.id = m.id;
     row.line = m.line;
-    const ForwardKinematicsResult fk = SolveForwardKinematics(mechanism, m.inputs);
+    const ForwardKinematicsResult fk =
+        SolveForwardKinematicsNear(mechanism, m.inputs, m.pose, trust);
     row.converged = fk.converged();
     row.computed = fk.pose;
     if (row.converged) {

@@ -87,6 +87,8 @@ double RotationAngleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) 
 }
 
 double WrapAngle(double angle) {
+  // Already in (-pi, pi]: remainder would return it unchanged (its quotient rounds to 0).
+  if (angle > -M_PI && angle <= M_PI) return angle;
   double wrapped = std::remainder(angle, 2.0 * M_PI);  // in [-pi, pi]
   if (wrapped <= -M_PI) wrapped += 2.0 * M_PI;
   return wrapped;

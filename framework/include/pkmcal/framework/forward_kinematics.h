@@ -2,6 +2,7 @@
 // Forward kinematics of any mechanism: Newton's method on its six closure equations.
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 
 #include "pkmcal/framework/mechanism.h"
@@ -18,6 +19,11 @@ struct ForwardKinematicsOptions {
   double exact_residual = 1e-15;
   /// A stop counts as converged when the largest closure residual is at most this (m).
   double accepted_residual = 1e-10;
+  /// A first Newton step with a position component above `first_step_position` (m) or a
+  /// rotation component above `first_step_rotation` (rad) stops at once (kNotConverged): a
+  /// warm start that far from a solution is not worth finishing.
+  double first_step_position = std::numeric_limits<double>::infinity();
+  double first_step_rotation = std::numeric_limits<double>::infinity();
 };
 
 enum class ForwardKinematicsStatus {
@@ -32,6 +38,7 @@ struct ForwardKinematicsResult {
   Pose pose;
   int iterations = 0;          ///< Newton steps taken
   double residual_norm = 0.0;  ///< largest |closure residual| at `pose` (m)
+  bool warm = false;  ///< SolveForwardKinematicsNear: the hint's solve was taken (not the cold one)
   bool converged() const { return status == ForwardKinematicsStatus::kConverged; }
   std::string Describe() const;  ///< one phrase for messages
 };
@@ -46,6 +53,32 @@ ForwardKinematicsResult SolveForwardKinematics(const Mechanism& mechanism,
 /// same inputs on a slightly different machine).
 ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
                                                    const Eigen::VectorXd& inputs, const Pose& start,
+                                                   const ForwardKinematicsOptions& options = {});
+
+/// How far the pose a warm start converges to may lie from its hint and still be taken.
+struct WarmStartTrust {
+  double position_m = 0.0;
+  double rotation_rad = 0.0;
+  /// At most this many Newton steps from the hint (a start that needs more is no warm start).
+  int max_iterations = 8;
+};
+
+/// The trust for hints that are measurements of the same machine: 10 % of its size (base and
+/// platform radii together) and 0.1 rad, no farther than the cold start's own guess typically
+/// lies, and far less than the distance between two assembly modes; zero (never warm) when
+/// the mechanism gives no size.
+WarmStartTrust MeasuredPoseTrust(const Mechanism& mechanism);
+
+/// Forward kinematics warm-started from `hint` (e.g. the row's measured pose, which lies near
+/// the model's pose when the model is any good): its result is taken only when Newton
+/// converges in the working assembly mode (Mechanism::InWorkingAssemblyMode) within `trust`
+/// of the hint (its first step and its result); otherwise SolveForwardKinematics' cold start
+/// decides and is returned. Either way the result depends on this row alone (no state is carried
+/// from row to row). The warm and the cold solve reach the same assembled pose to round-off (last
+/// bits).
+ForwardKinematicsResult SolveForwardKinematicsNear(const Mechanism& mechanism,
+                                                   const Eigen::VectorXd& inputs, const Pose& hint,
+                                                   const WarmStartTrust& trust,
                                                    const ForwardKinematicsOptions& options = {});
 
 /// d(pose delta)/d(q) at an assembled pose, 6 x N, by implicit differentiation of the
