@@ -33,3 +33,7 @@ pkmcal_precompile_headers(pkmcal JSON)
 # nlohmann-json and fmt code, which a unity build compiles once per batch instead of once per
 # source (measured: 103 s of CPU for the nine sources alone, 45 s in two batches).
 set_target_properties(pkmcal PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
+# The command line's own code (options, files, JSON and text output) at -O2 in Release, not
+# -O3: the numerical work is in the libraries, which keep -O3; -O3 on these sources only made
+# the fresh build slower (docs/testing.md, "Build and CI times").
+target_compile_options(pkmcal PRIVATE $<$<CONFIG:Release>:-O2>)
