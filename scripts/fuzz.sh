@@ -40,16 +40,16 @@ echo "fuzz: harnesses built in $(( $(date +%s) - start )) s"
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-failed=()
-while IFS=$'\t' read -r name exe seeds max_len; do
-  max_len=${PKMCAL_FUZZ_MAX_LEN:-$max_len}
-  run=$root/$build/fuzz/$name
-  mkdir -p "$run/corpus" "$run/artifacts"
-  rm -rf "$run/examples" "$run"/*.log
-  mkdir -p "$run/examples"
-  if [ "$seeds" != "-" ]; then
-    for f in $seeds; do [ -f "$f" ] && cp "$f" "$run/examples/"; done
-  fi
+# The harnesses run side by side, one a core (each libFuzzer process is single-threaded, so
+# each still gets a core for its SECONDS); one at a time when libFuzzer flags are given (they
+# may ask for -jobs/-workers of their own), or with PKMCAL_FUZZ_PARALLEL=1.
+parallel=${PKMCAL_FUZZ_PARALLEL:-$(nproc)}
+[ $# -ne 0 ] && parallel=${PKMCAL_FUZZ_PARALLEL:-1}
+fuzz_one() {  # NAME EXE SEEDS MAX_LEN [LIBFUZZER-FLAG...]: runs one, writes $run/result
+  local name=$1 exe=$2 seeds=$3 max_len=$4
+  shift 4
+  local run=$root/$build/fuzz/$name
+  local dirs flags t0 rc elapsed
   dirs=("$run/corpus" "$root/tests/fuzz/corpus/$name" "$run/examples")
   [ -d "tests/fuzz/regressions/$name" ] && dirs+=("$root/tests/fuzz/regressions/$name")
   flags=(-max_total_time="$seconds" -max_len="$max_len" -timeout=25 -rss_limit_mb=2048
@@ -59,6 +59,28 @@ while IFS=$'\t' read -r name exe seeds max_len; do
   rc=0
   (cd "$run" && "$exe" "${flags[@]}" "$@" "${dirs[@]}") >"$run/main.log" 2>&1 || rc=$?
   elapsed=$(( $(date +%s) - t0 ))
+  echo "$rc $elapsed" >"$run/result"
+}
+names=()
+while IFS=$'\t' read -r name exe seeds max_len; do
+  max_len=${PKMCAL_FUZZ_MAX_LEN:-$max_len}
+  run=$root/$build/fuzz/$name
+  mkdir -p "$run/corpus" "$run/artifacts"
+  rm -rf "$run/examples" "$run"/*.log "$run/result"
+  mkdir -p "$run/examples"
+  if [ "$seeds" != "-" ]; then
+    for f in $seeds; do [ -f "$f" ] && cp "$f" "$run/examples/"; done
+  fi
+  while [ "$(jobs -rp | wc -l)" -ge "$parallel" ]; do wait -n || true; done
+  fuzz_one "$name" "$exe" "$seeds" "$max_len" "$@" &
+  names+=("$name")
+done <"$build/bin/fuzz-harnesses.txt"
+wait
+
+failed=()
+for name in "${names[@]}"; do
+  run=$root/$build/fuzz/$name
+  read -r rc elapsed <"$run/result" || { rc=1; elapsed=0; }
   # Executions: the final stats of the run, or of each job's log with -jobs.
   execs=$(cat "$run"/*.log | awk '/^stat::number_of_executed_units:/ {n += $2} END {print n + 0}')
   rate=$(( execs / (elapsed > 0 ? elapsed : 1) ))
@@ -78,7 +100,7 @@ while IFS=$'\t' read -r name exe seeds max_len; do
     echo "fuzz: $name: $execs executions in $elapsed s ($rate exec/s)," \
          "corpus $(ls "$run/corpus" | wc -l) inputs"
   fi
-done <"$build/bin/fuzz-harnesses.txt"
+done
 
 echo "fuzz: total $(( $(date +%s) - start )) s"
 if [ ${#failed[@]} -ne 0 ]; then

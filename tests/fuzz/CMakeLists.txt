@@ -4,8 +4,7 @@
 # corpus/NAME/ and its regression inputs in regressions/NAME/. Adding one is adding its name
 # here. Optional, per harness: PKMCAL_FUZZ_SEEDS_NAME, a glob of seeds from examples/
 # (relative to the source tree); PKMCAL_FUZZ_MAX_LEN_NAME, libFuzzer's -max_len (default
-# 4096 bytes); libraries beyond the common ones below with
-# target_link_libraries(pkmcal_fuzz_NAME ...) and target_link_libraries(pkmcal_fuzz_replay_NAME ...).
+# 4096 bytes); PKMCAL_FUZZ_LIBRARIES_NAME, libraries beyond the common ones below.
 set(PKMCAL_FUZZ_HARNESSES
   measurement_csv
   model_file
@@ -17,8 +16,10 @@ set(PKMCAL_FUZZ_MAX_LEN_measurement_csv 1024)
 set(PKMCAL_FUZZ_SEEDS_model_file "examples/data/*.json")
 set(PKMCAL_FUZZ_SEEDS_import_map "examples/*/map.json")
 
-# What every harness links: the readers, the built-in mechanisms, the fuzz support header.
-set(pkmcal_fuzz_libraries pkmcal::framework pkmcal::mechanisms fmt::fmt pkmcal_warnings)
+# What every harness links: the readers (the framework) and the fuzz support header; the
+# model-file harness also builds machines, so it adds the built-in mechanisms (below).
+set(pkmcal_fuzz_libraries pkmcal::framework fmt::fmt pkmcal_warnings)
+set(PKMCAL_FUZZ_LIBRARIES_model_file pkmcal::mechanisms)
 
 if(PKMCAL_FUZZ)
   # libFuzzer executables bin/pkmcal_fuzz_NAME, built together by the target pkmcal_fuzz.
@@ -29,7 +30,8 @@ if(PKMCAL_FUZZ)
   foreach(name IN LISTS PKMCAL_FUZZ_HARNESSES)
     add_executable(pkmcal_fuzz_${name} ${name}_fuzz.cpp)
     target_include_directories(pkmcal_fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(pkmcal_fuzz_${name} PRIVATE ${pkmcal_fuzz_libraries})
+    target_link_libraries(pkmcal_fuzz_${name} PRIVATE ${pkmcal_fuzz_libraries}
+      ${PKMCAL_FUZZ_LIBRARIES_${name}})
     target_compile_options(pkmcal_fuzz_${name} PRIVATE -fsanitize=fuzzer)
     target_link_options(pkmcal_fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     add_dependencies(pkmcal_fuzz pkmcal_fuzz_${name})
@@ -52,7 +54,8 @@ else()
   foreach(name IN LISTS PKMCAL_FUZZ_HARNESSES)
     add_executable(pkmcal_fuzz_replay_${name} ${name}_fuzz.cpp replay_main.cpp)
     target_include_directories(pkmcal_fuzz_replay_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(pkmcal_fuzz_replay_${name} PRIVATE ${pkmcal_fuzz_libraries})
+    target_link_libraries(pkmcal_fuzz_replay_${name} PRIVATE ${pkmcal_fuzz_libraries}
+      ${PKMCAL_FUZZ_LIBRARIES_${name}})
     set(examples "")
     if(PKMCAL_FUZZ_SEEDS_${name})
       file(GLOB examples CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${PKMCAL_FUZZ_SEEDS_${name}})
