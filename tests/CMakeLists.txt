@@ -8,8 +8,17 @@ target_link_libraries(pkmcal_catch_main PUBLIC Catch2::Catch2)
 target_compile_definitions(pkmcal_catch_main PUBLIC CATCH_CONFIG_ENABLE_BENCHMARKING)
 # The tests' own code is compiled at -O1: it needs no more to run fast, and builds faster than
 # at -O3, while the code under test (the libraries) keeps the build type's optimisation.
-# The benchmarks time library code, so their figures are unaffected.
-set(PKMCAL_TEST_OPTIMISATION $<$<NOT:$<CONFIG:Debug>>:-O1>)
+# The benchmarks time library code, so their figures are unaffected. In a sanitizer build at
+# -O0: there the instrumented code's optimisation is most of a test file's compile time
+# (docs/testing.md, "Build and CI times"), while without the sanitizers -O0 saves nothing.
+if(PKMCAL_SANITIZE)
+  set(pkmcal_test_optimisation -O0)
+else()
+  set(pkmcal_test_optimisation -O1)
+endif()
+set(PKMCAL_TEST_OPTIMISATION_FLAG ${pkmcal_test_optimisation} CACHE STRING
+  "Optimisation flag of the tests' own code (not the libraries'), except in a Debug build")
+set(PKMCAL_TEST_OPTIMISATION $<$<NOT:$<CONFIG:Debug>>:${PKMCAL_TEST_OPTIMISATION_FLAG}>)
 # Catch2's runner itself (its whole implementation is in this one file): -O0 compiles fastest.
 target_compile_options(pkmcal_catch_main PRIVATE -O0)
 
@@ -63,8 +72,15 @@ set(pkmcal_test_sources
   app/validation_output_test.cpp
   plugins/plugin_loader_test.cpp
 )
+# The simulated test machines (tests/support/test_machines.h), compiled once for the test
+# executables that use them.
+add_library(pkmcal_test_support STATIC support/test_machines.cpp)
+target_include_directories(pkmcal_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(pkmcal_test_support PRIVATE ${PKMCAL_TEST_OPTIMISATION})
+target_link_libraries(pkmcal_test_support PUBLIC pkmcal_catch_main pkmcal::framework
+  pkmcal::mechanism_prs3 PRIVATE fmt::fmt pkmcal_warnings)
+
 add_executable(pkmcal_tests
-  support/test_machines.cpp
   ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
   ${PROJECT_SOURCE_DIR}/app/svg_writer.cpp
   ${PROJECT_SOURCE_DIR}/app/progress.cpp
@@ -73,16 +89,18 @@ add_executable(pkmcal_tests
 pkmcal_add_test_sources(pkmcal_tests ${pkmcal_test_sources})
 target_include_directories(pkmcal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pkmcal_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
-pkmcal_precompile_headers(pkmcal_tests TESTS)
+# (No precompiled header: in batches of eight a test file's compile time is its templates'
+# instantiation, not parsing; the header cost more than it saved: docs/testing.md.)
 target_link_libraries(pkmcal_tests PRIVATE
   pkmcal_catch_main pkmcal::framework pkmcal::constraints pkmcal::mechanism_prs3
   pkmcal::mechanism_rps3 pkmcal::mechanism_ups6 pkmcal::mechanisms pkmcal::nlopt
   fmt::fmt nlohmann_json::nlohmann_json pkmcal_warnings)
+target_link_libraries(pkmcal_tests PRIVATE pkmcal_test_support)
 catch_discover_tests(pkmcal_tests)
 
 # The predicted pose error against a Monte Carlo with known truth (docs/uncertainty.md): its
 # own executable, so it runs in parallel with the rest and builds alone.
-add_executable(pkmcal_uncertainty_tests support/test_machines.cpp)
+add_executable(pkmcal_uncertainty_tests)
 pkmcal_add_test_sources(pkmcal_uncertainty_tests mechanisms/pose_uncertainty_test.cpp
   mechanisms/pose_planning_test.cpp
   framework/parameter_covariance_test.cpp)
@@ -91,11 +109,16 @@ target_compile_options(pkmcal_uncertainty_tests PRIVATE ${PKMCAL_TEST_OPTIMISATI
 target_link_libraries(pkmcal_uncertainty_tests PRIVATE
   pkmcal_catch_main pkmcal::framework pkmcal::mechanism_prs3 pkmcal::mechanism_rps3
   pkmcal::mechanisms fmt::fmt pkmcal_warnings)
+target_link_libraries(pkmcal_uncertainty_tests PRIVATE pkmcal_test_support)
 catch_discover_tests(pkmcal_uncertainty_tests)
 
 # The fused floor of the 3-PRS calibration (tests/benchmarks/prs3_fused_floor.h): benchmark-only
 # code at the build type's optimisation (not the tests' -O1: it is a speed reference), with the
-# check that it reaches pkmcal's parameters (in ctest) and its timings (hidden tags).
+# check that it reaches pkmcal's parameters (in ctest) and its timings (hidden tags). (-O1 would
+# not build it faster: ~3/4 of its compile time is template instantiation, docs/testing.md.)
+# Not in a sanitizer build (block not indented, to keep merges simple): a speed reference, whose
+# check runs in the normal build's ctest.
+if(NOT PKMCAL_SANITIZE)
 add_executable(pkmcal_floor_tests benchmarks/prs3_fused_floor.cpp
   benchmarks/prs3_fused_floor_test.cpp)
 target_include_directories(pkmcal_floor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -105,6 +128,7 @@ target_link_libraries(pkmcal_floor_tests PRIVATE
   pkmcal_catch_main pkmcal::framework pkmcal::constraints pkmcal::mechanism_prs3 fmt::fmt
   pkmcal_warnings)
 catch_discover_tests(pkmcal_floor_tests)
+endif()
 
 # The command line against the contract, on the project's example data: one entry per section
 # of cli_test.sh, so they run in parallel (each in its own temporary folder).
