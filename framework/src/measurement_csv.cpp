@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <map>
 #include <new>
 #include <optional>
@@ -62,22 +63,45 @@ class Parser {
   // Reads the lines of `piece`, a whole text or a piece of one that ends at a line end
   // (TextFilePieces), numbered on from the pieces before it. `total_bytes` is the size of
   // the whole text if known (0 if not), to reserve the rows once the header is read.
+  //
+  // Lines are taken as LineScanner takes them (a line ends at '\n', a '\r' before it is
+  // dropped). A data line is first read in one pass by ScanRow, which finds its end as it
+  // goes; a line it declines (a comment, a blank, a row with anything unusual) is cut at its
+  // line end and read by the general path, with every check and message.
   void Feed(std::string_view piece, std::uint64_t total_bytes) {
-    LineScanner lines(piece, lines_before_, lines_before_ == 0 && !fed_);
+    const char* p = piece.data();
+    const char* const end = p + piece.size();
+    if (lines_before_ == 0 && !fed_ && piece.substr(0, 3) == "\xEF\xBB\xBF") p += 3;
     fed_ = true;
-    TextLine line;
-    while (lines.Next(&line)) {
-      if (!IsContent(line.text)) continue;
+    std::int64_t number = lines_before_;
+    while (p != end) {
+      ++number;
+      std::string_view line;
+      if (have_header_) {
+        if (const char* const next = ScanRow(p, end, &line)) {
+          p = next;
+          Measurement& m = set_.rows.emplace_back();
+          BuildRow(line, number, set_.rows.size(), set_.form, &m);
+          continue;
+        }
+      }
+      const char* const newline =
+          static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
+      line = std::string_view(p, static_cast<size_t>((newline ? newline : end) - p));
+      p = newline ? newline + 1 : end;
+      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+      if (!IsContent(line)) continue;
       if (!have_header_) {
-        ReadHeader(line.text, line.number, &set_.form);
+        ReadHeader(line, number, &set_.form);
         have_header_ = true;
         Reserve(piece, total_bytes);
         continue;
       }
+      SplitRow(line, number);
       Measurement& m = set_.rows.emplace_back();
-      ReadRow(line.text, line.number, set_.rows.size(), set_.form, &m);
+      BuildRow(line, number, set_.rows.size(), set_.form, &m);
     }
-    lines_before_ = lines.number();
+    lines_before_ = number;
   }
 
   MeasurementSet Finish() {
@@ -154,6 +178,11 @@ class Parser {
     }
     if (seen.count("id")) id_field_ = static_cast<size_t>(seen["id"]);
     values_.resize(field_of_.size());
+    // What each field holds, for ScanRow: a value's index, or kIdSlot.
+    slot_of_.assign(header_.size(), kNoSlot);
+    for (size_t k = 0; k < field_of_.size(); ++k) slot_of_[field_of_[k]] = static_cast<int>(k);
+    if (id_field_) slot_of_[*id_field_] = kIdSlot;
+    scan_ = std::none_of(slot_of_.begin(), slot_of_.end(), [](int s) { return s == kNoSlot; });
   }
 
   // For an unknown column, names the required columns the header lacks, to help with typos.
@@ -204,24 +233,70 @@ class Parser {
     return value;
   }
 
-  // The column of the value `k` in the row split into fields_.
-  std::int64_t ColumnOf(size_t k) const { return fields_[field_of_[k]].column; }
-
-  Eigen::Vector3d Point(size_t k) const { return {values_[k], values_[k + 1], values_[k + 2]}; }
-
-  Pose Frame(const ReflectorTriangle& triangle, size_t first, const char* which,
-             std::int64_t line_number) const {
-    std::string why;
-    const std::optional<Pose> frame = FrameFromReflectors(triangle, &why);
-    if (!frame) {
-      Fail(line_number, ColumnOf(first),
-           fmt::format("degenerate {} reflector triangle: {}", which, why));
-    }
-    return *frame;
+  // The column of the value `k` in `line` (for a message: the line is split again, as
+  // ScanRow does not keep the columns).
+  std::int64_t ColumnOf(std::string_view line, size_t k) {
+    SplitCsvFields(line, &fields_);
+    return fields_[field_of_[k]].column;
   }
 
-  void ReadRow(std::string_view line, std::int64_t line_number, size_t data_row,
-               MeasurementForm form, Measurement* m) {
+  // The fast path of a row: one pass over the line that starts at `start` (in a text that ends
+  // at `end`), which converts each value as it goes (ParsePlainDecimalPrefix) and checks
+  // what follows it (blanks, then a comma or, after the last field, the line end), into
+  // values_ and id_. Returns the start of the next line, with the line (as LineScanner cuts
+  // it) in `*line`; or nullptr. Only a row every check of SplitRow passes can pass here,
+  // with the same values (each field's text is the number the prefix read, without the
+  // blanks around it); anything else -- a line that starts with a blank or '#', a field the
+  // fast number path declines, a wrong field count, an empty id, an id with bytes outside
+  // printable ASCII -- returns nullptr, and the line is read again by the general path,
+  // which gives the values or the message.
+  const char* ScanRow(const char* const start, const char* const end, std::string_view* line) {
+    if (!scan_ || start == end || IsBlank(*start) || *start == '#' || *start == '\n' ||
+        *start == '\r') {
+      return nullptr;
+    }
+    const char* p = start;
+    const size_t fields = slot_of_.size();
+    for (size_t i = 0;; ++i) {
+      while (p != end && IsBlank(*p)) ++p;
+      const int slot = slot_of_[i];
+      if (slot >= 0) {
+        p = ParsePlainDecimalPrefix(p, end, &values_[static_cast<size_t>(slot)]);
+        if (p == nullptr) return nullptr;
+        while (p != end && IsBlank(*p)) ++p;
+      } else {
+        const char* const begin = p;
+        while (p != end && *p != ',' && *p != '\n') ++p;
+        // A '\r' that ends the line is not the id's (p then stays on it, for the line end).
+        if (p != begin && p[-1] == '\r' && (p == end || *p == '\n')) --p;
+        const char* last = p;
+        while (last != begin && IsBlank(last[-1])) --last;
+        if (last == begin) return nullptr;
+        for (const char* c = begin; c != last; ++c) {
+          if (static_cast<unsigned char>(*c) < 0x20 || static_cast<unsigned char>(*c) >= 0x7F) {
+            return nullptr;  // (valid UTF-8 or not: the general path decides)
+          }
+        }
+        id_ = std::string_view(begin, static_cast<size_t>(last - begin));
+      }
+      if (i + 1 == fields) break;
+      if (p == end || *p != ',') return nullptr;
+      ++p;
+    }
+    // The line end: the end of the text, '\n', or a '\r' before either.
+    const char* const line_end = p;
+    if (p != end && *p == '\r') ++p;
+    if (p != end) {
+      if (*p != '\n') return nullptr;
+      ++p;
+    }
+    *line = std::string_view(start, static_cast<size_t>(line_end - start));
+    return p;
+  }
+
+  // The row split into fields_ and read field by field, with every check and message:
+  // into values_ and id_.
+  void SplitRow(std::string_view line, std::int64_t line_number) {
     SplitCsvFields(line, &fields_);
     if (fields_.size() != header_.size()) {
       const std::int64_t column = fields_.size() > header_.size()
@@ -231,9 +306,6 @@ class Parser {
            fmt::format("expected {} fields as in the header, found {}", header_.size(),
                        fields_.size()));
     }
-    // A file holds at most kMaxInputBytes < 2^31 bytes, so its line numbers fit an int.
-    static_assert(kMaxInputBytes < static_cast<std::uint64_t>(INT32_MAX));
-    m->line = static_cast<int>(line_number);
     if (id_field_) {
       const CsvField& f = fields_[*id_field_];
       if (f.text.empty()) Fail(line_number, f.column, "column 'id': empty value");
@@ -243,11 +315,35 @@ class Parser {
              fmt::format("column 'id': '{}' is not valid UTF-8 (byte 0x{:02X})", Excerpt(f.text),
                          static_cast<unsigned char>(f.text[bad])));
       }
-      m->id.assign(f.text);
+      id_ = f.text;
+    }
+    for (size_t k = 0; k < values_.size(); ++k) values_[k] = Number(k, line_number);
+  }
+
+  Eigen::Vector3d Point(size_t k) const { return {values_[k], values_[k + 1], values_[k + 2]}; }
+
+  Pose Frame(const ReflectorTriangle& triangle, size_t first, const char* which,
+             std::string_view line, std::int64_t line_number) {
+    std::string why;
+    const std::optional<Pose> frame = FrameFromReflectors(triangle, &why);
+    if (!frame) {
+      Fail(line_number, ColumnOf(line, first),
+           fmt::format("degenerate {} reflector triangle: {}", which, why));
+    }
+    return *frame;
+  }
+
+  // The row `m` from values_ and id_ (read from `line` by ScanRow or SplitRow).
+  void BuildRow(std::string_view line, std::int64_t line_number, size_t data_row,
+                MeasurementForm form, Measurement* m) {
+    // A file holds at most kMaxInputBytes < 2^31 bytes, so its line numbers fit an int.
+    static_assert(kMaxInputBytes < static_cast<std::uint64_t>(INT32_MAX));
+    m->line = static_cast<int>(line_number);
+    if (id_field_) {
+      m->id.assign(id_);
     } else {
       m->id = std::to_string(data_row);
     }
-    for (size_t k = 0; k < values_.size(); ++k) values_[k] = Number(k, line_number);
     const size_t n = static_cast<size_t>(num_actuators_);
     m->inputs = Eigen::Map<const Eigen::VectorXd>(values_.data(), num_actuators_);
     if (form == MeasurementForm::kPose) {
@@ -255,7 +351,7 @@ class Parser {
       const Eigen::Vector4d q(values_[n + 3], values_[n + 4], values_[n + 5], values_[n + 6]);
       const double norm = q.norm();
       if (!(std::abs(norm - 1.0) <= 1e-3)) {
-        Fail(line_number, ColumnOf(n + 3),
+        Fail(line_number, ColumnOf(line, n + 3),
              fmt::format("bad quaternion: norm {:.6g} is off 1 by more than 1e-3", norm));
       }
       m->pose.rotation = RotationFromQuaternion(q);
@@ -263,12 +359,12 @@ class Parser {
       ReflectorPoints points;
       points.platform = {Point(n), Point(n + 3), Point(n + 6)};
       points.base = {Point(n + 9), Point(n + 12), Point(n + 15)};
-      const Pose tool = Frame(points.platform, n, "platform (M1..M3)", line_number);
-      const Pose base = Frame(points.base, n + 9, "base (N1..N3)", line_number);
+      const Pose tool = Frame(points.platform, n, "platform (M1..M3)", line, line_number);
+      const Pose base = Frame(points.base, n + 9, "base (N1..N3)", line, line_number);
       m->pose = RelativePose(base, tool);
       // Finite coordinates near the largest double can still overflow in Eqs. (22)-(23).
       if (!m->pose.position.allFinite() || !m->pose.rotation.allFinite()) {
-        Fail(line_number, ColumnOf(n),
+        Fail(line_number, ColumnOf(line, n),
              "reflector coordinates too large: the pose they give is not finite");
       }
       m->points = points;
@@ -286,6 +382,10 @@ class Parser {
   std::vector<size_t> field_of_;    // each value's field
   std::vector<CsvField> fields_;    // the row being read, split
   std::vector<double> values_;      // its values, in the order of names_
+  std::string_view id_;             // its id (into the text)
+  static constexpr int kIdSlot = -1, kNoSlot = -2;
+  std::vector<int> slot_of_;  // each field's value index, or kIdSlot
+  bool scan_ = false;         // whether ScanRow may read the rows (every field has a role)
 };
 
 }  // namespace

@@ -182,3 +182,57 @@ TEST_CASE("Plain decimals: exponents of many digits decline without overflow") {
   REQUIRE(ParsePlainDecimal("0e1234", &value));
   CHECK(value == 0.0);
 }
+
+// The prefix form reads a number and stops before what follows it: the number then is the text
+// up to that point, read exactly as ParsePlainDecimal reads it alone, and std::from_chars
+// (the second method) gives the same bits.
+TEST_CASE("Plain decimals: the prefix form stops at the separator with the field's value") {
+  std::mt19937_64 random(20261219);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  long read = 0, checked = 0, wrong = 0;
+  std::string first_wrong;
+  const char* const separators[] = {",", " ,", "\t", "", ";", "  "};
+  for (int i = 0; i < 60000; ++i) {
+    const double x = std::ldexp(unit(random), static_cast<int>(random() % 40) - 20);
+    const char* const formats[] = {"%.17g", "%.16g", "%.6e", "%.3f", "%.12f", "%g"};
+    const std::string number = Printf(formats[i % 6], x);
+    const std::string separator = separators[(i / 6) % 6];
+    // What follows the separator: more digits, as the next field of a row would start.
+    const std::string text = number + separator + "7.25,1";
+    const char* const begin = text.data();
+    const char* const end = begin + (separator.empty() ? number.size() : text.size());
+    double prefix = 0.0;
+    const char* const stop = ParsePlainDecimalPrefix(begin, end, &prefix);
+    double whole = 0.0;
+    const bool alone = ParsePlainDecimal(number, &whole);
+    ++checked;
+    bool ok = alone ? stop == begin + number.size() : stop != begin + number.size();
+    if (alone) {
+      ++read;
+      std::uint64_t a = 0, b = 0;
+      std::memcpy(&a, &prefix, sizeof a);
+      ok = ok && FromChars(number, &b) && a == b;
+    }
+    if (!ok && wrong++ == 0) first_wrong = text;
+  }
+  INFO("first wrong: " << first_wrong);
+  CHECK(wrong == 0);
+  CHECK(read > checked * 9 / 10);  // nearly all of them take the fast path
+  // Hand-made cases: where it stops, and what it refuses.
+  double value = 0.0;
+  const std::string row = "-0.0125, 3e-4,x";
+  const char* p = ParsePlainDecimalPrefix(row.data(), row.data() + row.size(), &value);
+  REQUIRE(p == row.data() + 7);
+  CHECK(value == -0.0125);
+  p = ParsePlainDecimalPrefix(row.data() + 9, row.data() + row.size(), &value);
+  REQUIRE(p == row.data() + 13);
+  CHECK(value == 3e-4);
+  for (const char* bad : {"1e,", "1.,", "+1,", ".5,", "-,", ",", "1e12345,"}) {
+    INFO(bad);
+    const std::string s = bad;
+    CHECK(ParsePlainDecimalPrefix(s.data(), s.data() + s.size(), &value) == nullptr);
+  }
+  // A number the fast path cannot decide (an exact tie) declines here too.
+  const std::string tie = "9007199254740993,1";
+  CHECK(ParsePlainDecimalPrefix(tie.data(), tie.data() + tie.size(), &value) == nullptr);
+}

@@ -3,7 +3,12 @@
 #include <fmt/format.h>
 
 #include <catch2/catch.hpp>
+#include <charconv>
+#include <cstdio>
+#include <random>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/rotation.h"
@@ -225,4 +230,128 @@ TEST_CASE(
     CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,0,0,0.60066,0.80088"})) ==
           "m.csv:2:29: bad quaternion: norm 1.0011 is off 1 by more than 1e-3");
   }
+}
+
+// The reader converts each field as it splits the row, and reads a row again field by field
+// when that one pass declines (a '+', a blank inside, a non-ASCII id, a number the fast path
+// cannot decide). Either way the values must be what std::from_chars gives for each field's
+// text without its blanks: the second method here, on fields this test splits itself.
+TEST_CASE("Measurement CSV: every row reads the values std::from_chars gives for its fields") {
+  // Columns in a shuffled order; the value of each comes from its field by name.
+  const std::vector<std::string> columns = {"qz", "x",  "q2", "id", "qw", "y",
+                                            "q1", "qx", "z",  "q3", "qy"};
+  std::string text;
+  for (size_t c = 0; c < columns.size(); ++c) text.append(c ? "," : "").append(columns[c]);
+  text.append("\n");
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const char* const formats[] = {"%.17g", "%.16g", "%.6e", "%.3f", "%+.9f", "%.20f", "%g"};
+  const char* const pads[] = {"", " ", "\t", "  "};
+  const char* const ids[] = {"r", "caf\xC3\xA9", "  id with blanks", "#1"};
+  std::vector<std::vector<std::string>> fields_of_rows;
+  const int rows = 400;
+  for (int r = 0; r < rows; ++r) {
+    // A unit quaternion written at full precision, so the norm check passes.
+    Eigen::Vector4d q(unit(random), unit(random), unit(random), unit(random));
+    q.normalize();
+    std::vector<std::string> fields;
+    std::string line;
+    for (size_t c = 0; c < columns.size(); ++c) {
+      std::string field;
+      char buffer[64];
+      if (columns[c] == "id") {
+        field = fmt::format("{}{}", ids[r % 4], r);
+      } else if (columns[c][0] == 'q' && columns[c].size() == 2 && columns[c][1] > '9') {
+        const int k = std::string("wxyz").find(columns[c][1]);
+        std::snprintf(buffer, sizeof buffer, "%.17g", q[k]);
+        field = buffer;
+      } else {
+        std::snprintf(buffer, sizeof buffer, formats[(r + c) % 7], unit(random));
+        field = buffer;
+      }
+      fields.push_back(field);
+      const char* pad = pads[(r * 3 + c) % 4];
+      line.append(c ? "," : "").append(pad).append(field).append(pads[(r + c) % 4]);
+    }
+    text.append(line).append(r % 5 == 0 ? "\r\n" : "\n");
+    fields_of_rows.push_back(fields);
+  }
+  const MeasurementSet set = ParseMeasurementCsv(text, "m.csv", 3);
+  REQUIRE(set.rows.size() == static_cast<size_t>(rows));
+  auto value = [&](int r, const char* name) {
+    for (size_t c = 0; c < columns.size(); ++c) {
+      if (columns[c] != name) continue;
+      std::string_view f = fields_of_rows[static_cast<size_t>(r)][c];
+      if (f.front() == '+') f.remove_prefix(1);  // from_chars takes no '+'
+      double v = 0.0;
+      const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+      REQUIRE(ec == std::errc());
+      REQUIRE(end == f.data() + f.size());
+      return v;
+    }
+    FAIL("no column " << name);
+    return 0.0;
+  };
+  for (int r = 0; r < rows; ++r) {
+    CAPTURE(r);
+    const Measurement& m = set.rows[static_cast<size_t>(r)];
+    std::string id = fields_of_rows[static_cast<size_t>(r)][3];
+    while (id.front() == ' ') id.erase(0, 1);
+    CHECK(m.id == id);
+    CHECK(m.line == r + 2);
+    CHECK(m.inputs == Eigen::Vector3d(value(r, "q1"), value(r, "q2"), value(r, "q3")));
+    CHECK(m.pose.position == Eigen::Vector3d(value(r, "x"), value(r, "y"), value(r, "z")));
+    const Eigen::Vector4d q(value(r, "qw"), value(r, "qx"), value(r, "qy"), value(r, "qz"));
+    CHECK(m.pose.rotation == RotationFromQuaternion(q));
+  }
+}
+
+TEST_CASE("Measurement CSV: a fault after good fields is named at its own column") {
+  // The one-pass reader has converted the fields before the fault; the message must still
+  // be the field-by-field reader's. Columns counted by hand: "a,0.1,0.2,0.3," is 14.
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,+-0"})) ==
+        "m.csv:2:35: column 'qz': '+-0' is not a number");
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,1e999,0.02,0.8,1,0,0,0"})) ==
+        "m.csv:2:15: column 'x': value '1e999' is out of range");
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3, 0.01 ,0.02,0.8,1,0,0,0,"})) ==
+        "m.csv:2:39: expected 11 fields as in the header, found 12");
+  CHECK(ErrorOf(Lines({kHeader, " ,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0"})) ==
+        "m.csv:2:2: column 'id': empty value");
+  CHECK(ErrorOf(Lines({kHeader, "ab\xFF,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0"})) ==
+        "m.csv:2:3: column 'id': 'ab\\xFF' is not valid UTF-8 (byte 0xFF)");
+  // Blanks before qw move its column: "a,0.1,0.2,0.3,0.01,0.02,0.8," is 28, two blanks.
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,  0.5,0,0,0"})) ==
+        "m.csv:2:31: bad quaternion: norm 0.5 is off 1 by more than 1e-3");
+}
+
+TEST_CASE("Measurement CSV: line ends after the last field, an id there included") {
+  // The id last: its line end may be "\n", "\r\n", blanks before either, or the end of the
+  // text with or without a '\r'. A '\r' inside a line is kept (and is no blank).
+  const std::string text =
+      "q1,q2,q3,x,y,z,qw,qx,qy,qz,id\n"
+      "0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0,a\r\n"
+      "0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0,b  \r\n"
+      "0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0, c\t\n"
+      "0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0,d\re\n"
+      "0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0,f\r\r\n"
+      "0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0,g\r";
+  const MeasurementSet set = ParseMeasurementCsv(text, "m.csv", 3);
+  REQUIRE(set.rows.size() == 6);
+  CHECK(set.rows[0].id == "a");
+  CHECK(set.rows[1].id == "b");
+  CHECK(set.rows[2].id == "c");
+  CHECK(set.rows[3].id == "d\re");
+  CHECK(set.rows[4].id == "f\r");
+  CHECK(set.rows[5].id == "g");
+  CHECK(set.rows[5].line == 7);
+  // A number last: the same line ends; a '\r' that does not end the line is refused.
+  const std::string numbers =
+      "id,q1,q2,q3,x,y,z,qw,qx,qy,qz\n"
+      "a,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0 \r\n"
+      "b,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,-0\r";
+  const MeasurementSet last = ParseMeasurementCsv(numbers, "m.csv", 3);
+  REQUIRE(last.rows.size() == 2);
+  CHECK(last.rows[1].pose.position == Eigen::Vector3d(0.01, 0.02, 0.8));
+  CHECK(ErrorOf(Lines({kHeader, "a,0.1,0.2,0.3,0.01,0.02,0.8,1,0,0,0\r\r"})) ==
+        "m.csv:2:35: column 'qz': '0\\x0D' is not a number");
 }

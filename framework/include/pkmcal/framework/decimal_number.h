@@ -45,31 +45,21 @@ inline bool EightDigits(const char* p, std::uint64_t* value) {
 
 }  // namespace decimal_detail
 
-/// Reads `text` if it is, in full, a plain decimal number: an optional '-', one or more digits,
-/// optionally '.' and one or more digits, optionally 'e' or 'E', an optional sign and one to
-/// four digits; at most 19 digits after the leading zeros, a significand below 2^63, and a
-/// decimal exponent of the significand within +-27. Then stores the correctly rounded double in
-/// `*value` (as std::from_chars would: the same bits, -0 included) and returns true. Returns false,
-/// leaving `*value` alone, for anything else -- text std::from_chars reads, text it refuses, and
-/// the rare number whose rounding the fast path cannot decide -- so that the caller can ask
-/// std::from_chars.
-///
-/// How: the significand m < 2^63 and 10^|e| are exact in an x87 extended double
-/// (64-bit significand), so m * 10^e or m / 10^e there is one rounding of the exact value, to
-/// half an extended unit in the last place. Rounding that to double is then the correctly
-/// rounded result unless the extended result lies exactly halfway between two doubles (its
-/// low 11 bits 10000000000b), where the exact value may lie on either side: that case
-/// declines. Where long double is not the x87 format, the fast path always declines.
-inline bool ParsePlainDecimal(std::string_view text, double* value) {
+/// The plain decimal number (as ParsePlainDecimal below describes it) that starts at `p`, read
+/// up to the first character that cannot continue it (or `end`): stores its correctly rounded
+/// double in `*value` and returns the end of the number; returns nullptr, leaving `*value`
+/// alone, where ParsePlainDecimal would decline the text [p, that end). A reader that splits
+/// fields as it converts takes the number and then checks what follows it (a separator), with
+/// no second pass over the digits. Bytes before `end` may be read past the number.
+inline const char* ParsePlainDecimalPrefix(const char* p, const char* const end, double* value) {
   if constexpr (std::numeric_limits<long double>::digits != 64 ||
                 std::numeric_limits<long double>::radix != 2 ||
                 std::endian::native != std::endian::little) {
-    (void)text;
+    (void)p;
+    (void)end;
     (void)value;
-    return false;
+    return nullptr;
   } else {
-    const char* p = text.data();
-    const char* const end = p + text.size();
     bool negative = false;
     if (p != end && *p == '-') {
       negative = true;
@@ -84,7 +74,7 @@ inline bool ParsePlainDecimal(std::string_view text, double* value) {
     for (; p != end && decimal_detail::Digit(*p) < 10; ++p) {
       significand = significand * 10 + decimal_detail::Digit(*p);
     }
-    if (p == integer_start) return false;
+    if (p == integer_start) return nullptr;
     std::ptrdiff_t digits = p - integer_digits;
     int exponent = 0;  // of the last digit read
     if (p != end && *p == '.') {
@@ -102,11 +92,11 @@ inline bool ParsePlainDecimal(std::string_view text, double* value) {
       for (; p != end && decimal_detail::Digit(*p) < 10; ++p) {
         significand = significand * 10 + decimal_detail::Digit(*p);
       }
-      if (p == fraction_start) return false;
+      if (p == fraction_start) return nullptr;
       digits += p - fraction_digits;
       exponent = -static_cast<int>(p - fraction_start);
     }
-    if (digits > 19 || (significand >> 63) != 0) return false;
+    if (digits > 19 || (significand >> 63) != 0) return nullptr;
     if (p != end && (*p == 'e' || *p == 'E')) {
       ++p;
       bool negative_exponent = false;
@@ -118,19 +108,18 @@ inline bool ParsePlainDecimal(std::string_view text, double* value) {
       int written = 0;
       for (; p != end && decimal_detail::Digit(*p) < 10; ++p) {
         // More than 4 exponent digits decline before `written` could overflow.
-        if (p - exponent_start == 4) return false;
+        if (p - exponent_start == 4) return nullptr;
         written = written * 10 + static_cast<int>(decimal_detail::Digit(*p));
       }
-      if (p == exponent_start) return false;
+      if (p == exponent_start) return nullptr;
       exponent += negative_exponent ? -written : written;
     }
-    if (p != end) return false;
     if (significand == 0) {
       *value = negative ? -0.0 : 0.0;
-      return true;
+      return p;
     }
     if (exponent < -decimal_detail::kMaxPower || exponent > decimal_detail::kMaxPower) {
-      return false;
+      return nullptr;
     }
     const long double m = static_cast<long double>(static_cast<std::int64_t>(significand));
     const long double scaled = exponent >= 0 ? m * decimal_detail::kPowersOfTen[exponent]
@@ -138,11 +127,34 @@ inline bool ParsePlainDecimal(std::string_view text, double* value) {
     // The extended value's significand: the low 8 bytes of its 10 (x86 is little-endian).
     std::uint64_t bits = 0;
     std::memcpy(&bits, &scaled, sizeof bits);
-    if ((bits & 0x7FF) == 0x400) return false;
+    if ((bits & 0x7FF) == 0x400) return nullptr;
     const double rounded = static_cast<double>(scaled);
     *value = negative ? -rounded : rounded;
-    return true;
+    return p;
   }
+}
+
+/// Reads `text` if it is, in full, a plain decimal number: an optional '-', one or more digits,
+/// optionally '.' and one or more digits, optionally 'e' or 'E', an optional sign and one to
+/// four digits; at most 19 digits after the leading zeros, a significand below 2^63, and a
+/// decimal exponent of the significand within +-27. Then stores the correctly rounded double in
+/// `*value` (as std::from_chars would: the same bits, -0 included) and returns true. Returns false,
+/// leaving `*value` alone, for anything else -- text std::from_chars reads, text it refuses, and
+/// the rare number whose rounding the fast path cannot decide -- so that the caller can ask
+/// std::from_chars.
+///
+/// How: the significand m < 2^63 and 10^|e| are exact in an x87 extended double
+/// (64-bit significand), so m * 10^e or m / 10^e there is one rounding of the exact value, to
+/// half an extended unit in the last place. Rounding that to double is then the correctly
+/// rounded result unless the extended result lies exactly halfway between two doubles (its
+/// low 11 bits 10000000000b), where the exact value may lie on either side: that case
+/// declines. Where long double is not the x87 format, the fast path always declines.
+inline bool ParsePlainDecimal(std::string_view text, double* value) {
+  const char* const end = text.data() + text.size();
+  double read = 0.0;
+  if (ParsePlainDecimalPrefix(text.data(), end, &read) != end) return false;
+  *value = read;
+  return true;
 }
 
 }  // namespace pkmcal
