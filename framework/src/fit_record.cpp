@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <map>
+#include <utility>
 
 namespace pkmcal {
 
@@ -10,7 +11,11 @@ FitRecord RecordFit(const LeastSquaresProblem& problem, int data_residuals, int 
   FitRecord record;
   Eigen::VectorXd r;
   problem.Evaluate(&r, nullptr);
-  record.residuals = r.head(data_residuals);
+  if (r.size() == data_residuals) {
+    record.residuals = std::move(r);  // no prior terms: kept as they are, not copied
+  } else {
+    record.residuals = r.head(data_residuals);
+  }
   record.row.assign(static_cast<size_t>(data_residuals), -1);
   record.series.assign(static_cast<size_t>(data_residuals), -1);
   std::map<std::pair<int, int>, int> series;

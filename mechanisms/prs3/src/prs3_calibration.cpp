@@ -58,6 +58,7 @@ SubProblem PlanarLinkageProblem(const ParameterStore& parameters, const Measurem
   part.blocks->Add(parameters.Get(l));
   part.problem = std::make_unique<LeastSquaresProblem>(part.blocks.get());
   std::vector<Eigen::Vector2d> joints;
+  joints.reserve(data.rows.size());  // (grown by doubling, it held up to twice the poses)
   for (const Measurement& m : data.rows) {
     joints.push_back(to_local.Apply(m.pose.Apply(s)).head<2>());  // rbar_S in {O_i}
   }
