@@ -250,7 +250,9 @@ class Parser {
   // fast number path declines, a wrong field count, an empty id, an id with bytes outside
   // printable ASCII -- returns nullptr, and the line is read again by the general path,
   // which gives the values or the message.
-  const char* ScanRow(const char* const start, const char* const end, std::string_view* line) {
+  // (Flattened: the number path is inlined into the loop over the fields.)
+  [[gnu::flatten]] const char* ScanRow(const char* const start, const char* const end,
+                                       std::string_view* line) {
     if (!scan_ || start == end || IsBlank(*start) || *start == '#' || *start == '\n' ||
         *start == '\r') {
       return nullptr;
