@@ -90,7 +90,7 @@ target_include_directories(pkmcal_uncertainty_tests PRIVATE ${CMAKE_CURRENT_SOUR
 target_compile_options(pkmcal_uncertainty_tests PRIVATE ${PKMCAL_TEST_OPTIMISATION})
 target_link_libraries(pkmcal_uncertainty_tests PRIVATE
   pkmcal_catch_main pkmcal::framework pkmcal::mechanism_prs3 pkmcal::mechanism_rps3
-  pkmcal::mechanisms fmt::fmt pkmcal_warnings)
+  pkmcal::mechanism_ups6 pkmcal::mechanisms fmt::fmt pkmcal_warnings)
 catch_discover_tests(pkmcal_uncertainty_tests)
 
 # The fused floor of the 3-PRS calibration (tests/benchmarks/prs3_fused_floor.h): benchmark-only

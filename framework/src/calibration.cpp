@@ -29,6 +29,11 @@ Calibration Calibrate(const Mechanism& start, std::shared_ptr<const MeasurementS
   if (const double size = MachineSize(start); size > 0.0) {
     run.absurd_residual = std::min(run.absurd_residual, kAbsurdErrorInSizes * size);
   }
+  if (run.covariance && !run.replan) {
+    run.replan = [&start, &options](std::shared_ptr<const MeasurementSet> moved) {
+      return start.MakeCalibrationPlan(std::move(moved), options);
+    };
+  }
   const std::unique_ptr<CalibrationPlan> plan = start.MakeCalibrationPlan(std::move(data), options);
   Calibration calibration;
   // The actuator gains are kept unless options.gains asks for them (and then every gain is

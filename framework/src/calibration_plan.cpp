@@ -219,7 +219,9 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
   result.parameters = CopyStore(plan.initial());
   std::set<std::string> matched;    // the fix and prior patterns that named a block
   std::set<std::string> estimated;  // blocks the stages run so far produced
-  CovarianceTracker covariance;
+  CovarianceTracker covariance = options.covariance && options.replan
+                                     ? CovarianceTracker(options.data, options.replan)
+                                     : CovarianceTracker();
   const std::vector<int> order = plan.Order();
   for (const int stage_index : order) {
     const Stage& stage = plan.stages()[stage_index];

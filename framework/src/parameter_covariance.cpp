@@ -3,11 +3,14 @@
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
 #include "pkmcal/framework/calibration_plan.h"
+#include "pkmcal/framework/measurement.h"
+#include "pkmcal/framework/residual_noise.h"
 
 namespace pkmcal {
 
@@ -97,7 +100,96 @@ Eigen::VectorXd Difference(const std::vector<Eigen::VectorXd>& plus,
   return d / (2 * kInheritanceStep);
 }
 
+// Step in a measured pose's tangent coordinate (m or rad) for d(residuals)/d(pose).
+constexpr double kPoseStep = 1e-6;
+
+// d(residuals)/d(pose coordinate j of the residual's row), j = 0..5, of each part (its first
+// residuals: the data's; the rest, priors, rest on no row), from the stage of the plan remade
+// on poses moved in coordinate j, built from `before` with the parts' solved values put back.
+// Empty matrices where the remade stage does not match.
+std::vector<Eigen::MatrixXd> PoseDerivatives(const Stage& stage, const ParameterStore& before,
+                                             const std::vector<SubProblem>& parts,
+                                             const MeasurementSet& data, const Replan& replan) {
+  std::vector<Eigen::MatrixXd> D(parts.size());
+  std::vector<bool> ok(parts.size(), true);
+  for (size_t l = 0; l < parts.size(); ++l) {
+    D[l] = Eigen::MatrixXd::Zero(parts[l].problem->NumResiduals(), 6);
+  }
+  for (int j = 0; j < 6; ++j) {
+    std::vector<Eigen::VectorXd> sides[2];
+    for (int side = 0; side < 2; ++side) {
+      auto moved = std::make_shared<MeasurementSet>(data);
+      Vector6d delta = Vector6d::Zero();
+      delta[j] = side == 0 ? kPoseStep : -kPoseStep;
+      for (Measurement& row : moved->rows) row.pose = RetractPose(row.pose, delta);
+      const std::unique_ptr<CalibrationPlan> plan = replan(moved);
+      const Stage* remade = nullptr;
+      if (plan) {
+        for (const Stage& candidate : plan->stages()) {
+          if (candidate.name == stage.name) remade = &candidate;
+        }
+      }
+      if (!remade) return {};
+      std::vector<SubProblem> rebuilt = remade->build(before);
+      if (rebuilt.size() != parts.size()) return {};
+      for (size_t l = 0; l < parts.size(); ++l) {
+        for (const std::string& free : parts[l].problem->FreeBlocks()) {
+          if (rebuilt[l].blocks->Has(free)) {
+            rebuilt[l].blocks->Get(free).value = parts[l].blocks->Get(free).value;
+          }
+        }
+        rebuilt[l].problem->Invalidate();
+        Eigen::VectorXd r;
+        rebuilt[l].problem->Evaluate(&r, nullptr);
+        sides[side].push_back(std::move(r));
+      }
+    }
+    for (size_t l = 0; l < parts.size(); ++l) {
+      const Eigen::Index m = sides[0][l].size();
+      if (m != sides[1][l].size() || m > D[l].rows()) {
+        ok[l] = false;
+        continue;
+      }
+      D[l].col(j).head(m) = (sides[0][l] - sides[1][l]) / (2.0 * kPoseStep);
+    }
+  }
+  for (size_t l = 0; l < parts.size(); ++l) {
+    if (!ok[l]) D[l].resize(0, 0);
+  }
+  return D;
+}
+
 }  // namespace
+
+CovarianceTracker::CovarianceTracker(std::shared_ptr<const MeasurementSet> data, Replan replan) {
+  if (!data || !replan || data->rows.empty() ||
+      data->rows.size() > static_cast<size_t>(kMaxSharedNoiseRows)) {
+    return;
+  }
+  std::vector<Eigen::Matrix<double, 6, 6>> factors;
+  for (const Measurement& row : data->rows) {
+    // Rows with their reflector points (points form, or simulated): the pose noise of a row
+    // follows from one tracker sigma. Pose-form rows alone do not say how their position and
+    // orientation noise compare; they keep each sub-problem's own noise.
+    if (!row.points) return;
+    PoseCovariance unit;
+    try {
+      unit = MeasuredPoseCovariance(row, MeasurementForm::kPoints, TrackerNoise{1.0, 0.0});
+    } catch (const std::exception&) {
+      return;  // a degenerate reflector triangle: no pose noise model
+    }
+    // L L^T = unit through its eigen decomposition (positive semi-definite).
+    const Eigen::SelfAdjointEigenSolver<PoseCovariance> eigen(unit);
+    if (eigen.info() != Eigen::Success) return;
+    factors.push_back(eigen.eigenvectors() *
+                      eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal());
+  }
+  data_ = std::move(data);
+  replan_ = std::move(replan);
+  row_factor_ = std::move(factors);
+  shared_sources_ = 6 * static_cast<int>(row_factor_.size());
+  sources_ = shared_sources_;
+}
 
 void CovarianceTracker::AddStage(const Stage& stage, const ParameterStore& before,
                                  const std::vector<SubProblem>& parts,
@@ -129,11 +221,30 @@ void CovarianceTracker::AddStage(const Stage& stage, const ParameterStore& befor
     written_rows += before.Get(name).manifold->TangentSize();
   }
   std::vector<Solved> solved;
+  for (size_t l = 0; l < parts.size(); ++l) {
+    solved.push_back(Linearise(parts[l], l < variances.size() ? variances[l] : -1.0));
+  }
+  // The parts whose noise is their rows' pose noise (the shared sources): usable, no given
+  // variance, every data residual on a row.
+  const int rows = data_ ? static_cast<int>(data_->rows.size()) : 0;
+  std::vector<Eigen::MatrixXd> pose_derivative;
+  if (rows > 0) pose_derivative = PoseDerivatives(stage, before, parts, *data_, replan_);
+  std::vector<std::vector<int>> row_of(parts.size());
+  std::vector<bool> shared(parts.size(), false);
+  for (size_t l = 0; l < parts.size() && !pose_derivative.empty(); ++l) {
+    const Eigen::MatrixXd& D = pose_derivative[l];
+    const bool given = l < variances.size() && variances[l] >= 0.0;
+    if (!solved[l].usable || given || D.rows() != solved[l].J.rows()) continue;
+    row_of[l] = parts[l].problem->ResidualRows(rows);
+    bool on_rows = static_cast<Eigen::Index>(row_of[l].size()) == D.rows();
+    for (Eigen::Index i = 0; i < D.rows() && on_rows; ++i) {
+      if (row_of[l][static_cast<size_t>(i)] < 0 && D.row(i).squaredNorm() > 0.0) on_rows = false;
+    }
+    shared[l] = on_rows;
+  }
   int own_sources = 0;
   for (size_t l = 0; l < parts.size(); ++l) {
-    const SubProblem& part = parts[l];
-    solved.push_back(Linearise(part, l < variances.size() ? variances[l] : -1.0));
-    if (solved.back().usable) own_sources += part.problem->TangentSize();
+    if (solved[l].usable && !shared[l]) own_sources += parts[l].problem->TangentSize();
   }
   const int total = sources_ + own_sources;
   // Each part's written values at its solution.
@@ -198,10 +309,43 @@ void CovarianceTracker::AddStage(const Stage& stage, const ParameterStore& befor
     if (!s.usable) continue;
     const int n = part.problem->TangentSize();
     Eigen::MatrixXd theta_factor = Eigen::MatrixXd::Zero(n, total);
-    theta_factor.leftCols(sources_) =
-        -s.normal_inverse * (s.J.transpose() * dr_dP[l]) * inherited_factor;
-    theta_factor.middleCols(own_offset, n) = s.own;
-    own_offset += n;
+    const Eigen::MatrixXd Jt_dr_dP = s.J.transpose() * dr_dP[l];  // n x inherited
+    theta_factor.leftCols(sources_) = -s.normal_inverse * Jt_dr_dP * inherited_factor;
+    if (shared[l]) {
+      // K L over the shared sources, row by row (x_i: residual i per unit pose noise of its
+      // row): J^T K L (n x shared sources), and the expected |r|^2 per unit tracker variance,
+      // r = (I - H) X, X = K L + dr/dP F_P, without forming X (m x sources):
+      // |(I - H) X|^2 = |X|^2 - tr((J^T X)^T (J^T J)^-1 (J^T X)).
+      const int shared_sources = shared_sources_;
+      Eigen::MatrixXd JtKL = Eigen::MatrixXd::Zero(n, shared_sources);
+      const Eigen::MatrixXd F = inherited_factor.leftCols(shared_sources);
+      double own_norm = 0, cross = 0;
+      for (Eigen::Index i = 0; i < s.J.rows(); ++i) {
+        const int row = row_of[l][static_cast<size_t>(i)];
+        if (row < 0) continue;
+        const Eigen::Matrix<double, 1, 6> x =
+            s.root_weights[i] * pose_derivative[l].row(i) * row_factor_[static_cast<size_t>(row)];
+        JtKL.middleCols(6 * row, 6) += s.J.row(i).transpose() * x;
+        own_norm += x.squaredNorm();
+        if (inherited_rows > 0) cross += x.dot(dr_dP[l].row(i) * F.middleCols(6 * row, 6));
+      }
+      const double inherited_norm =
+          inherited_rows > 0 ? ((dr_dP[l].transpose() * dr_dP[l]) * F).cwiseProduct(F).sum() : 0.0;
+      const Eigen::MatrixXd Y = JtKL + Jt_dr_dP * F;
+      Moment moment;
+      moment.expected =
+          own_norm + 2.0 * cross + inherited_norm - (s.normal_inverse * Y).cwiseProduct(Y).sum();
+      moment.expected_own = own_norm - (s.normal_inverse * JtKL).cwiseProduct(JtKL).sum();
+      Eigen::VectorXd r;
+      part.problem->Evaluate(&r, nullptr);
+      moment.squared_norm = s.root_weights.cwiseProduct(r).squaredNorm();
+      moment.dof = static_cast<double>(s.J.rows() - n);
+      moments_.push_back(moment);
+      theta_factor.leftCols(shared_sources) -= s.normal_inverse * JtKL;
+    } else {
+      theta_factor.middleCols(own_offset, n) = s.own;
+      own_offset += n;
+    }
     // dG/dtheta over the part's free tangent coordinates.
     Eigen::MatrixXd dG_dtheta = Eigen::MatrixXd::Zero(written_rows, n);
     int coordinate = 0;
@@ -249,6 +393,23 @@ void CovarianceTracker::AddStage(const Stage& stage, const ParameterStore& befor
   sources_ = total;
 }
 
+double CovarianceTracker::SharedNoiseVariance() const {
+  // Each part's |r|^2 / E|r|^2 per unit variance is an unbiased estimate of the variance;
+  // they are averaged with weights dof * (own share)^2: the residuals' noise of their own
+  // rows has about dof degrees of freedom, what they inherit (the earlier estimates' error)
+  // only as many as those estimates have, and where it dominates the ratio scatters widely.
+  double sum = 0, weights = 0;
+  for (const Moment& moment : moments_) {
+    if (!(moment.expected > 0.0) || moment.dof <= 0.0) continue;
+    const double share = std::clamp(moment.expected_own / moment.expected, 0.0, 1.0);
+    const double weight = moment.dof * share * share;
+    sum += weight * moment.squared_norm / moment.expected;
+    weights += weight;
+  }
+  const double variance = weights > 0.0 ? sum / weights : 0.0;
+  return variance;
+}
+
 ParameterCovariance CovarianceTracker::Result() const {
   ParameterCovariance result;
   int rows = 0;
@@ -261,6 +422,8 @@ ParameterCovariance CovarianceTracker::Result() const {
     factor.middleRows(row, estimate.factor.rows()) = Padded(estimate.factor, sources_);
     row += static_cast<int>(estimate.factor.rows());
   }
+  // The shared sources are per unit tracker noise: scaled by the noise the residuals show.
+  factor.leftCols(shared_sources_) *= std::sqrt(SharedNoiseVariance());
   result.matrix = factor * factor.transpose();
   return result;
 }

@@ -16,6 +16,7 @@
 #include "pkmcal/framework/simulation.h"
 #include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
 #include "pkmcal/mechanisms/rps3/rps3_mechanism.h"
+#include "pkmcal/mechanisms/ups6/ups6_mechanism.h"
 #include "support/test_machines.h"
 
 using namespace pkmcal;
@@ -25,17 +26,37 @@ namespace {
 struct MonteCarlo {
   double predicted_position_rms = 0, actual_position_rms = 0;
   double predicted_orientation_rms = 0, actual_orientation_rms = 0;
+  // The sampling spread of the ratios predicted / actual: the relative standard error of the
+  // Monte Carlo's RMS, from the spread of the draws' mean squared errors (the held-out rows
+  // of one draw share its parameter error, so the draws are the independent samples):
+  // se(RMS) / RMS = se(mean) / (2 mean).
+  double position_ratio_se = 0, orientation_ratio_se = 0;
 };
 
+// The relative standard error of sqrt(mean(x)) over independent draws x.
+double RmsRelativeError(const std::vector<double>& x) {
+  double mean = 0, square = 0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  for (double v : x) square += (v - mean) * (v - mean);
+  const double sd = std::sqrt(square / static_cast<double>(x.size() - 1));
+  return sd / std::sqrt(static_cast<double>(x.size())) / (2.0 * mean);
+}
+
 // `draws` noisy measurements of `truth` (reflectors at its joint frames, so the data are in its
-// frames) at the even grid cells, calibrated from `nominal`; errors at the odd cells.
+// frames) at the even grid cells, calibrated from `nominal`; errors at every `stride`-th odd
+// cell.
 MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, double range,
-               double noise, int draws, bool refine) {
+               double noise, int draws, bool refine, int stride = 1) {
   const std::vector<Eigen::VectorXd> grid = InputGrid(truth.num_actuators(), levels, range);
   std::vector<Eigen::VectorXd> identify, held_out;
+  int odd = 0;
   for (size_t i = 0; i < grid.size(); ++i) {
-    (IsEvenGridCell(static_cast<int>(i), truth.num_actuators(), levels) ? identify : held_out)
-        .push_back(grid[i]);
+    if (IsEvenGridCell(static_cast<int>(i), truth.num_actuators(), levels)) {
+      identify.push_back(grid[i]);
+    } else if (odd++ % stride == 0) {
+      held_out.push_back(grid[i]);
+    }
   }
   std::vector<Pose> true_poses;
   for (const Eigen::VectorXd& q : held_out) {
@@ -51,7 +72,9 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
   run_options.covariance = true;
   double predicted_p = 0, actual_p = 0, predicted_o = 0, actual_o = 0;
   int count = 0;
+  std::vector<double> draw_p, draw_o;  // each draw's mean squared error
   for (int draw = 1; draw <= draws; ++draw) {
+    double p = 0, o = 0;
     RandomStream random(static_cast<std::uint64_t>(1000 + draw));
     auto data = std::make_shared<MeasurementSet>(
         SimulateMeasurements(truth, identify, layout, noise, random).data);
@@ -66,15 +89,21 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
           SolveForwardKinematicsFrom(*calibration.identified, held_out[i], true_poses[i]);
       REQUIRE(fk.converged());
       REQUIRE(sigmas[i].converged);
-      actual_p += (fk.pose.position - true_poses[i].position).squaredNorm();
+      p += (fk.pose.position - true_poses[i].position).squaredNorm();
       const double angle = RotationAngleBetween(fk.pose.rotation, true_poses[i].rotation);
-      actual_o += angle * angle;
+      o += angle * angle;
       predicted_p += sigmas[i].position_m * sigmas[i].position_m;
       predicted_o += sigmas[i].orientation_rad * sigmas[i].orientation_rad;
       ++count;
     }
+    actual_p += p;
+    actual_o += o;
+    draw_p.push_back(p / static_cast<double>(held_out.size()));
+    draw_o.push_back(o / static_cast<double>(held_out.size()));
   }
   MonteCarlo result;
+  result.position_ratio_se = RmsRelativeError(draw_p);
+  result.orientation_ratio_se = RmsRelativeError(draw_o);
   result.predicted_position_rms = std::sqrt(predicted_p / count);
   result.actual_position_rms = std::sqrt(actual_p / count);
   result.predicted_orientation_rms = std::sqrt(predicted_o / count);
@@ -82,20 +111,24 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
   return result;
 }
 
-// Position within +-30 %. Orientation within +-30 % for the seed plan, and within -30 % /
-// +50 % for the whole plan: its limb sub-problems share each row's measured pose, whose noise
-// the covariance takes as independent between limbs, and so it overstates the orientation
-// error by up to ~1.4 (docs/uncertainty.md).
-void CheckAgainstMonteCarlo(const MonteCarlo& mc, bool whole_plan) {
+// Position and orientation within +-30 % (issue #12's requirement). The Monte Carlo's own
+// sampling error of the ratio is checked to be small enough for that band to mean something:
+// 3 standard errors inside it (a right prediction fails by chance less than 0.3 % of the time).
+void CheckAgainstMonteCarlo(const MonteCarlo& mc) {
   const double position_ratio = mc.predicted_position_rms / mc.actual_position_rms;
   const double orientation_ratio = mc.predicted_orientation_rms / mc.actual_orientation_rms;
   CAPTURE(mc.predicted_position_rms, mc.actual_position_rms, position_ratio);
   CAPTURE(mc.predicted_orientation_rms, mc.actual_orientation_rms, orientation_ratio);
-  WARN("position predicted/actual " << position_ratio << ", orientation " << orientation_ratio);
+  CAPTURE(mc.position_ratio_se, mc.orientation_ratio_se);
+  WARN("position predicted/actual " << position_ratio << " (se " << mc.position_ratio_se
+                                    << "), orientation " << orientation_ratio << " (se "
+                                    << mc.orientation_ratio_se << ")");
+  CHECK(3.0 * mc.position_ratio_se < 0.3);
+  CHECK(3.0 * mc.orientation_ratio_se < 0.3);
   CHECK(position_ratio > 0.7);
   CHECK(position_ratio < 1.3);
   CHECK(orientation_ratio > 0.7);
-  CHECK(orientation_ratio < (whole_plan ? 1.5 : 1.3));
+  CHECK(orientation_ratio < 1.3);
 }
 
 }  // namespace
@@ -103,14 +136,14 @@ void CheckAgainstMonteCarlo(const MonteCarlo& mc, bool whole_plan) {
 TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS whole plan", "[uncertainty]") {
   const prs3::Prs3Mechanism nominal(prs3::NominalGeometry(testing::NominalDesign()));
   const prs3::Prs3Mechanism truth(testing::PerturbedGeometry());
-  CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, 1e-5, 40, true), true);
+  CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, 1e-5, 40, true));
 }
 
 TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS seed plan (inherited planes)",
           "[uncertainty]") {
   const prs3::Prs3Mechanism nominal(prs3::NominalGeometry(testing::NominalDesign()));
   const prs3::Prs3Mechanism truth(testing::PerturbedGeometry());
-  CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, 1e-5, 40, false), false);
+  CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, 1e-5, 40, false));
 }
 
 TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-RPS seed plan and whole plan",
@@ -121,7 +154,16 @@ TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-RPS seed plan a
       rps3::PerturbGeometry(rps3::NominalGeometry(rps3::Rps3Design{}), 1e-3, random));
   for (bool refine : {false, true}) {
     CAPTURE(refine);
-    CheckAgainstMonteCarlo(Run(nominal, truth, 4, rps3::kDefaultInputRange, 5e-6, 40, refine),
-                           refine);
+    CheckAgainstMonteCarlo(Run(nominal, truth, 4, rps3::kDefaultInputRange, 5e-6, 40, refine));
   }
+}
+
+TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 6-UPS (six legs on shared poses)",
+          "[uncertainty]") {
+  const ups6::Ups6Mechanism nominal(ups6::NominalGeometry(ups6::Ups6Design{}));
+  RandomStream random(11);
+  const ups6::Ups6Mechanism truth(
+      ups6::PerturbGeometry(ups6::NominalGeometry(ups6::Ups6Design{}), 1e-3, random));
+  // 3^6 grid: 365 rows identify; every 8th of the 364 others is held out.
+  CheckAgainstMonteCarlo(Run(nominal, truth, 3, ups6::kDefaultInputRange, 1e-5, 40, true, 8));
 }

@@ -144,6 +144,11 @@ struct PlanRunOptions {
   /// twice per inherited tangent coordinate: several times the cost of the solve itself, so
   /// only runs that report it (`calibrate --report`) ask for it.
   bool covariance = false;
+  /// With `covariance` and `data`: the plan remade on other data (the mechanism's
+  /// MakeCalibrationPlan; Calibrate sets it), so that the covariance takes the noise of each
+  /// measured row's pose as shared by every sub-problem that reads the row
+  /// (parameter_covariance.h). Unset: each sub-problem's noise is its own.
+  Replan replan;
   /// Blocks to keep at their start and priors (block_choices.h), applied to each sub-problem
   /// after its stage builds it. A sub-problem left with nothing free is not solved. A pattern
   /// that matches no block of the plan is an Error naming it.

@@ -4,7 +4,9 @@
 // propagated through the stage chain by implicit differentiation (docs/uncertainty.md).
 
 #include <Eigen/Core>
+#include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -13,6 +15,12 @@ namespace pkmcal {
 struct SubProblem;
 struct Stage;
 class ParameterStore;
+class CalibrationPlan;
+struct MeasurementSet;
+
+/// The plan remade on other data (the mechanism's MakeCalibrationPlan with the same options).
+using Replan =
+    std::function<std::unique_ptr<CalibrationPlan>(std::shared_ptr<const MeasurementSet> data)>;
 
 struct ParameterCovariance {
   std::vector<std::string> parameters;  ///< one per tangent coordinate
@@ -30,8 +38,22 @@ struct ParameterCovariance {
 /// through B_l = -(J_l^T J_l)^-1 J_l^T dr_l/dP; the blocks it writes back, G(theta, P), carry
 /// dG/dtheta (A + B dP) + dG/dP dP. dr_l/dP, dG/dP and dG/dtheta are central finite
 /// differences: the stage rebuilt from the perturbed P with the solved values put back.
+///
+/// Constructed with the measured rows and `replan`, the noise is that of each row's measured
+/// pose (6 sources per row, shared by every sub-problem of every stage that reads the row):
+/// a sub-problem's own term is -(J^T J)^-1 J^T K L over them, K the derivative of its
+/// residuals with respect to their rows' poses (central differences of the plan remade on
+/// moved poses), L the factor of a row's pose covariance per unit tracker noise
+/// (MeasuredPoseCovariance). The tracker noise (one sigma in points form; a position and an
+/// orientation sigma in pose form) is estimated at the end from every such sub-problem's
+/// residuals, their expected squared norms computed with what they inherit. Sub-problems
+/// whose residuals do not stack row by row keep sources of their own, as without the rows;
+/// beyond kMaxSharedNoiseRows rows (the factor grows with rows x parameters) all do.
 class CovarianceTracker {
  public:
+  static constexpr int kMaxSharedNoiseRows = 20000;
+  CovarianceTracker() = default;
+  CovarianceTracker(std::shared_ptr<const MeasurementSet> data, Replan replan);
   /// After a stage's sub-problems are solved, before their write-back: the stage, the plan's
   /// parameters it was built from, and every part's problem at its solution. Parts with
   /// nothing free, or whose normal matrix is singular, add no sources of their own.
@@ -50,6 +72,19 @@ class CovarianceTracker {
   std::vector<std::string> order_;  ///< blocks in the order first estimated
   std::map<std::string, Estimate> estimates_;
   int sources_ = 0;
+  // The shared pose noise: sources [0, 6 rows), unit tracker noise until Result scales them.
+  std::shared_ptr<const MeasurementSet> data_;
+  Replan replan_;
+  std::vector<Eigen::Matrix<double, 6, 6>> row_factor_;  ///< L per row
+  int shared_sources_ = 0;
+  struct Moment {
+    double squared_norm = 0, dof = 0;  ///< |r|^2 and m - n at the solution
+    double expected = 0;      ///< E|r|^2 per unit tracker variance, what it inherits included
+    double expected_own = 0;  ///< the same from its own rows' noise alone
+  };
+  std::vector<Moment> moments_;
+  /// The tracker noise variance (m^2), from moments_.
+  double SharedNoiseVariance() const;
 };
 
 }  // namespace pkmcal
