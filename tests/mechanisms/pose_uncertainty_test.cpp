@@ -167,3 +167,19 @@ TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 6-UPS (six legs o
   // 3^6 grid: 365 rows identify; every 8th of the 364 others is held out.
   CheckAgainstMonteCarlo(Run(nominal, truth, 3, ups6::kDefaultInputRange, 1e-5, 40, true, 8));
 }
+
+// The longer run of docs/uncertainty.md (hidden: `pkmcal_uncertainty_tests "[.uncertainty-long]"`).
+TEST_CASE("Predicted pose error against a 200-draw Monte Carlo", "[.uncertainty-long]") {
+  const prs3::Prs3Mechanism prs_nominal(prs3::NominalGeometry(testing::NominalDesign()));
+  const prs3::Prs3Mechanism prs_truth(testing::PerturbedGeometry());
+  const ups6::Ups6Mechanism ups_nominal(ups6::NominalGeometry(ups6::Ups6Design{}));
+  RandomStream random(11);
+  const ups6::Ups6Mechanism ups_truth(
+      ups6::PerturbGeometry(ups6::NominalGeometry(ups6::Ups6Design{}), 1e-3, random));
+  for (bool refine : {true, false}) {
+    CAPTURE(refine);
+    CheckAgainstMonteCarlo(Run(prs_nominal, prs_truth, 6, 0.075, 1e-5, 200, refine));
+    CheckAgainstMonteCarlo(
+        Run(ups_nominal, ups_truth, 3, ups6::kDefaultInputRange, 1e-5, 200, refine, 8));
+  }
+}
