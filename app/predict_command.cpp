@@ -14,6 +14,7 @@
 #include "pkmcal/framework/inputs_csv.h"
 #include "pkmcal/framework/pose_error.h"
 #include "pkmcal/framework/pose_uncertainty.h"
+#include "progress.h"
 #include "report_covariance.h"
 
 namespace pkmcal::app {
@@ -47,7 +48,12 @@ int RunPredict(const MechanismRegistry& registry, const PredictOptions& options)
   for (const InputRow& row : rows) inputs.push_back(row.inputs);
   std::vector<PoseSigma> sigmas;
   try {
-    sigmas = PredictPoseSigmas(*model.mechanism, covariance, inputs);
+    // On a terminal only: 2 n forward-kinematics solves per row take a while on many rows.
+    Progress progress("pkmcal predict");
+    sigmas = PredictPoseSigmas(*model.mechanism, covariance, inputs, [&](int done, int total) {
+      progress.Update("parameters", done, total);
+    });
+    progress.Clear();
   } catch (const InputError&) {
     throw;
   } catch (const Error& e) {

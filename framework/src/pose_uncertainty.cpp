@@ -66,7 +66,8 @@ void CheckCovarianceNames(const ParameterCovariance& covariance, const Parameter
 
 std::vector<PoseSigma> PredictPoseSigmas(const Mechanism& calibrated, const ParameterStore& blocks,
                                          const ParameterCovariance& covariance,
-                                         const std::vector<Eigen::VectorXd>& inputs) {
+                                         const std::vector<Eigen::VectorXd>& inputs,
+                                         const PredictProgress& progress) {
   CheckCovarianceNames(covariance, blocks);
   const int n = static_cast<int>(covariance.parameters.size());
   const size_t rows = inputs.size();
@@ -102,6 +103,7 @@ std::vector<PoseSigma> PredictPoseSigmas(const Mechanism& calibrated, const Para
       }
       jacobians[i].col(j) = PoseDifference(minus.pose, plus.pose) / (2 * kSensitivityStep);
     }
+    if (progress) progress(j + 1, n);
   }
   for (size_t i = 0; i < rows; ++i) {
     if (!sigmas[i].converged) continue;
@@ -116,13 +118,14 @@ std::vector<PoseSigma> PredictPoseSigmas(const Mechanism& calibrated, const Para
 
 std::vector<PoseSigma> PredictPoseSigmas(const Mechanism& calibrated,
                                          const ParameterCovariance& covariance,
-                                         const std::vector<Eigen::VectorXd>& inputs) {
+                                         const std::vector<Eigen::VectorXd>& inputs,
+                                         const PredictProgress& progress) {
   std::unique_ptr<ParameterStore> blocks = PlanBlocksOf(calibrated, false);
   if (FirstUnknown(covariance, *blocks)) {
     std::unique_ptr<ParameterStore> with_gains = PlanBlocksOf(calibrated, true);
     if (!FirstUnknown(covariance, *with_gains)) blocks = std::move(with_gains);
   }
-  return PredictPoseSigmas(calibrated, *blocks, covariance, inputs);
+  return PredictPoseSigmas(calibrated, *blocks, covariance, inputs, progress);
 }
 
 }  // namespace pkmcal

@@ -4,6 +4,7 @@
 // (docs/uncertainty.md). `predict` prints it; a predicted-error map can draw it.
 
 #include <Eigen/Core>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -32,14 +33,19 @@ void CheckCovarianceNames(const ParameterCovariance& covariance, const Parameter
 /// `calibrated` = WithParameters(blocks) due to the parameters' covariance: with D = dT/dtheta
 /// (central differences over the tangent coordinates of `blocks` the covariance names, each
 /// perturbed machine solved from the calibrated machine's pose), Cov(T) = D C D^T.
+/// `progress` (optional) is told (done, total) after each parameter's solves (a long run on
+/// many rows: `predict` shows it on a terminal).
+using PredictProgress = std::function<void(int done, int total)>;
 std::vector<PoseSigma> PredictPoseSigmas(const Mechanism& calibrated, const ParameterStore& blocks,
                                          const ParameterCovariance& covariance,
-                                         const std::vector<Eigen::VectorXd>& inputs);
+                                         const std::vector<Eigen::VectorXd>& inputs,
+                                         const PredictProgress& progress = {});
 
 /// The same with the blocks found by PlanBlocksOf (with gains if plain blocks do not hold
 /// every name); throws Error when the names do not match the mechanism.
 std::vector<PoseSigma> PredictPoseSigmas(const Mechanism& calibrated,
                                          const ParameterCovariance& covariance,
-                                         const std::vector<Eigen::VectorXd>& inputs);
+                                         const std::vector<Eigen::VectorXd>& inputs,
+                                         const PredictProgress& progress = {});
 
 }  // namespace pkmcal
