@@ -23,6 +23,7 @@ add_executable(pkmcal
   check_plugin_command.cpp
   plan_poses_command.cpp
   progress.cpp
+  measurement_input.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader

@@ -9,6 +9,7 @@
 
 #include "command_support.h"
 #include "commands.h"
+#include "measurement_input.h"
 #include "pkmcal/framework/calibration_methods.h"
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/measurement_csv.h"
@@ -92,8 +93,8 @@ int RunBench(const MechanismRegistry& mechanisms, const OptimizerRegistry& optim
   const LoadedModel model = LoadModel(mechanisms, options.model);
   const int actuators = model.mechanism->num_actuators();
   const auto identify =
-      std::make_shared<MeasurementSet>(ReadMeasurementCsv(options.data, actuators));
-  const MeasurementSet validate = ReadMeasurementCsv(options.validate, actuators);
+      std::make_shared<MeasurementSet>(ReadMeasurementsShowingProgress(options.data, actuators));
+  const MeasurementSet validate = ReadMeasurementsShowingProgress(options.validate, actuators);
 
   RunMeter meter;  // on this thread, which runs every calibration
   if (!options.json) {

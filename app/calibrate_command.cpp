@@ -9,6 +9,7 @@
 #include "fit_report.h"
 #include "held_out_errors.h"
 #include "json_numbers.h"
+#include "measurement_input.h"
 #include "pkmcal/framework/actuator_gains.h"
 #include "pkmcal/framework/atomic_file.h"
 #include "pkmcal/framework/calibration.h"
@@ -80,11 +81,11 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   CheckOutputs({options.out, options.report}, inputs);
   const LoadedModel model = LoadModel(mechanisms, options.model);
   auto data = std::make_shared<MeasurementSet>(
-      ReadMeasurementCsv(options.data, model.mechanism->num_actuators()));
+      ReadMeasurementsShowingProgress(options.data, model.mechanism->num_actuators()));
   // A bad held-out file or fold count fails before the fit.
   std::optional<MeasurementSet> held_out;
   if (!options.validate.empty()) {
-    held_out = ReadMeasurementCsv(options.validate, model.mechanism->num_actuators());
+    held_out = ReadMeasurementsShowingProgress(options.validate, model.mechanism->num_actuators());
   }
   CheckCrossValidationFolds(options.cross_validate, data->rows.size());
   CalibrationOptions calibration_options;

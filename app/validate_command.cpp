@@ -4,6 +4,7 @@
 
 #include "command_support.h"
 #include "commands.h"
+#include "measurement_input.h"
 #include "pkmcal/framework/error.h"
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/pose_error.h"
@@ -13,7 +14,8 @@ namespace pkmcal::app {
 
 int RunValidate(const MechanismRegistry& registry, const ValidateOptions& options) {
   const LoadedModel model = LoadModel(registry, options.model);
-  const MeasurementSet data = ReadMeasurementCsv(options.data, model.mechanism->num_actuators());
+  const MeasurementSet data =
+      ReadMeasurementsShowingProgress(options.data, model.mechanism->num_actuators());
   const ValidationReport report = ValidateModel(*model.mechanism, data);
 
   if (options.json) {

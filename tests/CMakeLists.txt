@@ -70,6 +70,7 @@ set(pkmcal_test_sources
   app/run_meter_test.cpp
   app/svg_writer_test.cpp
   app/progress_test.cpp
+  app/measurement_input_test.cpp
   app/validation_output_test.cpp
   plugins/plugin_loader_test.cpp
 )
@@ -85,6 +86,7 @@ add_executable(pkmcal_tests
   ${PROJECT_SOURCE_DIR}/app/run_meter.cpp
   ${PROJECT_SOURCE_DIR}/app/svg_writer.cpp
   ${PROJECT_SOURCE_DIR}/app/progress.cpp
+  ${PROJECT_SOURCE_DIR}/app/measurement_input.cpp
   ${PROJECT_SOURCE_DIR}/app/validation_output.cpp
 )
 pkmcal_add_test_sources(pkmcal_tests ${pkmcal_test_sources})

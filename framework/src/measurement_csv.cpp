@@ -400,11 +400,21 @@ MeasurementSet ParseMeasurementCsv(const std::string& text, const std::string& s
 }
 
 MeasurementSet ReadMeasurementCsv(const std::string& path, int num_actuators) {
+  return ReadMeasurementCsv(path, num_actuators, ReadProgress{});
+}
+
+MeasurementSet ReadMeasurementCsv(const std::string& path, int num_actuators,
+                                  const ReadProgress& progress) {
   // In pieces of 1 MiB: the reader holds one piece and the rows, not the whole text.
   Parser parser(path, num_actuators);
   TextFilePieces file(path);
   std::string_view piece;
-  while (file.Next(&piece)) parser.Feed(piece, file.size());
+  std::uint64_t parsed = 0;
+  while (file.Next(&piece)) {
+    parser.Feed(piece, file.size());
+    parsed += piece.size();
+    if (progress) progress(parsed, file.size());
+  }
   return parser.Finish();
 }
 

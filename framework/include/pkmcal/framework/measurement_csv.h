@@ -1,6 +1,8 @@
 #pragma once
 // The contract's measurement file (interface.md section 1): reading and writing.
 
+#include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,15 @@ namespace pkmcal {
 /// non-finite value, a wrong number of fields, both pose forms or neither, a quaternion whose
 /// norm is off 1 by more than 1e-3, a degenerate reflector triangle, no data rows.
 MeasurementSet ReadMeasurementCsv(const std::string& path, int num_actuators);
+
+/// Told, after each piece of a file is parsed (pieces of ~1 MiB that end at a line end), the
+/// bytes parsed so far and the file's size in bytes (0 for a pipe, whose size is not known).
+using ReadProgress = std::function<void(std::uint64_t bytes_parsed, std::uint64_t file_bytes)>;
+
+/// The same, telling `progress` (if set) how far it has got: for a progress display on large
+/// files. The result and every error are those of the overload above.
+MeasurementSet ReadMeasurementCsv(const std::string& path, int num_actuators,
+                                  const ReadProgress& progress);
 
 /// The same, from text in memory; `source` names it in messages.
 MeasurementSet ParseMeasurementCsv(const std::string& text, const std::string& source,
