@@ -100,6 +100,10 @@ int RunCalibrate(const MechanismRegistry& mechanisms, const OptimizerRegistry& o
   run_options.stop_unconverged = !options.keep_unconverged;
   run_options.choices = choices;
   run_options.covariance = !options.report.empty();  // the report's covariance
+  if (noise) {  // the declared pose noise of pose-form rows (docs/uncertainty.md)
+    run_options.pose_form_noise.sigma = noise->sigma;
+    run_options.pose_form_noise.sigma_rad = noise->sigma_rad;
+  }
   std::unique_ptr<ThreadPool> pool;
   if (options.threads > 1) {
     pool = std::make_unique<ThreadPool>(options.threads - 1);  // the caller works too

@@ -29,6 +29,9 @@ Calibration Calibrate(const Mechanism& start, std::shared_ptr<const MeasurementS
   if (const double size = MachineSize(start); size > 0.0) {
     run.absurd_residual = std::min(run.absurd_residual, kAbsurdErrorInSizes * size);
   }
+  if (!(run.pose_form_noise.platform_radius > 0.0)) {
+    run.pose_form_noise.platform_radius = start.PlatformRadius();
+  }
   if (run.covariance && !run.replan) {
     run.replan = [&start, &options](std::shared_ptr<const MeasurementSet> moved) {
       return start.MakeCalibrationPlan(std::move(moved), options);

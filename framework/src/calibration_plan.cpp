@@ -219,9 +219,10 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
   result.parameters = CopyStore(plan.initial());
   std::set<std::string> matched;    // the fix and prior patterns that named a block
   std::set<std::string> estimated;  // blocks the stages run so far produced
-  CovarianceTracker covariance = options.covariance && options.replan
-                                     ? CovarianceTracker(options.data, options.replan)
-                                     : CovarianceTracker();
+  CovarianceTracker covariance =
+      options.covariance && options.replan
+          ? CovarianceTracker(options.data, options.replan, options.pose_form_noise)
+          : CovarianceTracker();
   const std::vector<int> order = plan.Order();
   for (const int stage_index : order) {
     const Stage& stage = plan.stages()[stage_index];

@@ -161,16 +161,38 @@ std::vector<Eigen::MatrixXd> PoseDerivatives(const Stage& stage, const Parameter
 
 }  // namespace
 
-CovarianceTracker::CovarianceTracker(std::shared_ptr<const MeasurementSet> data, Replan replan) {
+CovarianceTracker::CovarianceTracker(std::shared_ptr<const MeasurementSet> data, Replan replan,
+                                     const PoseFormNoise& pose_form) {
   if (!data || !replan || data->rows.empty() ||
       data->rows.size() > static_cast<size_t>(kMaxSharedNoiseRows)) {
     return;
   }
   std::vector<Eigen::Matrix<double, 6, 6>> factors;
+  // Pose-form rows (no reflector points): independent position and orientation noise,
+  // diag(1, 1, 1, ratio, ratio, ratio) per unit position sigma (PoseFormNoise).
+  const bool pose_rows = !data->rows.front().points;
+  if (pose_rows) {
+    const bool both = pose_form.sigma > 0.0 && pose_form.sigma_rad > 0.0;
+    const double ratio = both                              ? pose_form.sigma_rad / pose_form.sigma
+                         : pose_form.platform_radius > 0.0 ? 1.0 / pose_form.platform_radius
+                                                           : 0.0;
+    if (!(ratio > 0.0) || !std::isfinite(ratio)) return;  // no ratio: each part's own noise
+    if (pose_form.sigma > 0.0) {
+      declared_variance_ = pose_form.sigma * pose_form.sigma;
+    } else if (pose_form.sigma_rad > 0.0) {
+      declared_variance_ = std::pow(pose_form.sigma_rad / ratio, 2);
+    }
+    Eigen::Matrix<double, 6, 6> unit = Eigen::Matrix<double, 6, 6>::Identity();
+    unit.bottomRightCorner<3, 3>() *= ratio;
+    factors.assign(data->rows.size(), unit);
+  }
   for (const Measurement& row : data->rows) {
+    if (pose_rows) {
+      if (row.points) return;  // mixed rows: each part's own noise
+      continue;
+    }
     // Rows with their reflector points (points form, or simulated): the pose noise of a row
-    // follows from one tracker sigma. Pose-form rows alone do not say how their position and
-    // orientation noise compare; they keep each sub-problem's own noise.
+    // follows from one tracker sigma.
     if (!row.points) return;
     PoseCovariance unit;
     try {
@@ -423,7 +445,8 @@ ParameterCovariance CovarianceTracker::Result() const {
     row += static_cast<int>(estimate.factor.rows());
   }
   // The shared sources are per unit tracker noise: scaled by the noise the residuals show.
-  factor.leftCols(shared_sources_) *= std::sqrt(SharedNoiseVariance());
+  factor.leftCols(shared_sources_) *=
+      std::sqrt(declared_variance_ >= 0.0 ? declared_variance_ : SharedNoiseVariance());
   result.matrix = factor * factor.transpose();
   return result;
 }

@@ -43,11 +43,20 @@ double RmsRelativeError(const std::vector<double>& x) {
   return sd / std::sqrt(static_cast<double>(x.size())) / (2.0 * mean);
 }
 
+// Pose-form data (no reflector points): each measured pose moved by independent Gaussian
+// noise of `sigma` (m) per position coordinate and `sigma_rad` per rotation axis (RetractPose's
+// tangent); `declared`: the calibration is told both levels (`calibrate --sigma --sigma-rad`).
+struct PoseFormData {
+  double sigma = 0, sigma_rad = 0;
+  bool declared = false;
+};
+
 // `draws` noisy measurements of `truth` (reflectors at its joint frames, so the data are in its
 // frames) at the even grid cells, calibrated from `nominal`; errors at every `stride`-th odd
 // cell.
 MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, double range,
-               double noise, int draws, bool refine, int stride = 1) {
+               double noise, int draws, bool refine, int stride = 1,
+               const PoseFormData* pose_form = nullptr) {
   const std::vector<Eigen::VectorXd> grid = InputGrid(truth.num_actuators(), levels, range);
   std::vector<Eigen::VectorXd> identify, held_out;
   int odd = 0;
@@ -70,6 +79,10 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
   options.refine = refine;
   PlanRunOptions run_options;
   run_options.covariance = true;
+  if (pose_form && pose_form->declared) {
+    run_options.pose_form_noise.sigma = pose_form->sigma;
+    run_options.pose_form_noise.sigma_rad = pose_form->sigma_rad;
+  }
   double predicted_p = 0, actual_p = 0, predicted_o = 0, actual_o = 0;
   int count = 0;
   std::vector<double> draw_p, draw_o;  // each draw's mean squared error
@@ -77,7 +90,17 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
     double p = 0, o = 0;
     RandomStream random(static_cast<std::uint64_t>(1000 + draw));
     auto data = std::make_shared<MeasurementSet>(
-        SimulateMeasurements(truth, identify, layout, noise, random).data);
+        SimulateMeasurements(truth, identify, layout, pose_form ? 0.0 : noise, random).data);
+    if (pose_form) {
+      data->form = MeasurementForm::kPose;
+      for (Measurement& row : data->rows) {
+        row.points.reset();
+        Vector6d delta;
+        for (int k = 0; k < 3; ++k) delta[k] = random.Gaussian(pose_form->sigma);
+        for (int k = 3; k < 6; ++k) delta[k] = random.Gaussian(pose_form->sigma_rad);
+        row.pose = RetractPose(row.pose, delta);
+      }
+    }
     const Calibration calibration =
         Calibrate(nominal, data, GaussNewtonOptimizer(), options, run_options);
     const ParameterCovariance& covariance = calibration.result.covariance;
@@ -144,6 +167,23 @@ TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS seed plan (
   const prs3::Prs3Mechanism nominal(prs3::NominalGeometry(testing::NominalDesign()));
   const prs3::Prs3Mechanism truth(testing::PerturbedGeometry());
   CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, 1e-5, 40, false));
+}
+
+// Pose-form rows: the shared sources of each row's pose noise, diag(sigma, sigma_rad) per
+// coordinate. Noise in the assumed ratio sigma_rad = sigma / platform radius, its scale
+// estimated from the residuals; and a ratio 3x that, declared.
+TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS pose-form data",
+          "[uncertainty]") {
+  const prs3::Prs3Mechanism nominal(prs3::NominalGeometry(testing::NominalDesign()));
+  const prs3::Prs3Mechanism truth(testing::PerturbedGeometry());
+  const double sigma = 1e-5;
+  const PoseFormData estimated{sigma, sigma / truth.PlatformRadius(), false};
+  const PoseFormData declared{sigma, 3.0 * sigma / truth.PlatformRadius(), true};
+  for (bool refine : {true, false}) {
+    CAPTURE(refine);
+    CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, sigma, 40, refine, 1, &estimated));
+    CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, sigma, 40, refine, 1, &declared));
+  }
 }
 
 TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-RPS seed plan and whole plan",

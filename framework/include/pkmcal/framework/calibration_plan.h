@@ -149,6 +149,9 @@ struct PlanRunOptions {
   /// measured row's pose as shared by every sub-problem that reads the row
   /// (parameter_covariance.h). Unset: each sub-problem's noise is its own.
   Replan replan;
+  /// With `replan`, the pose noise of pose-form rows (parameter_covariance.h; Calibrate fills
+  /// in the platform radius).
+  PoseFormNoise pose_form_noise;
   /// Blocks to keep at their start and priors (block_choices.h), applied to each sub-problem
   /// after its stage builds it. A sub-problem left with nothing free is not solved. A pattern
   /// that matches no block of the plan is an Error naming it.

@@ -22,6 +22,18 @@ struct MeasurementSet;
 using Replan =
     std::function<std::unique_ptr<CalibrationPlan>(std::shared_ptr<const MeasurementSet> data)>;
 
+/// The pose noise of pose-form rows (no reflector points), per coordinate: `sigma` (m) of each
+/// position coordinate, `sigma_rad` (rad) of the orientation about each axis. Either or both
+/// may be declared (`calibrate --sigma`, `--sigma-rad`); their ratio is then the declared one,
+/// else sigma_rad = sigma / platform_radius (the orientation noise of a pose fitted to
+/// reflectors that far from its centre). A declared level is taken as known; with neither, the
+/// common scale is estimated from the residuals as the tracker sigma of points-form rows.
+struct PoseFormNoise {
+  double sigma = 0.0;            ///< m; 0: not declared
+  double sigma_rad = 0.0;        ///< rad; 0: not declared
+  double platform_radius = 0.0;  ///< m, for the ratio when not both are declared
+};
+
 struct ParameterCovariance {
   std::vector<std::string> parameters;  ///< one per tangent coordinate
   Eigen::MatrixXd matrix;               ///< parameters.size() square (m^2, m rad, rad^2)
@@ -45,15 +57,17 @@ struct ParameterCovariance {
 /// residuals with respect to their rows' poses (central differences of the plan remade on
 /// moved poses), L the factor of a row's pose covariance per unit tracker noise
 /// (MeasuredPoseCovariance). The tracker noise (one sigma in points form; a position and an
-/// orientation sigma in pose form) is estimated at the end from every such sub-problem's
-/// residuals, their expected squared norms computed with what they inherit. Sub-problems
-/// whose residuals do not stack row by row keep sources of their own, as without the rows;
-/// beyond kMaxSharedNoiseRows rows (the factor grows with rows x parameters) all do.
+/// orientation sigma in pose form, in the ratio of PoseFormNoise) is estimated at the end from
+/// every such sub-problem's residuals, their expected squared norms computed with what they
+/// inherit. Sub-problems whose residuals do not stack row by row keep sources of their own, as
+/// without the rows; beyond kMaxSharedNoiseRows rows (the factor grows with rows x parameters) all
+/// do.
 class CovarianceTracker {
  public:
   static constexpr int kMaxSharedNoiseRows = 20000;
   CovarianceTracker() = default;
-  CovarianceTracker(std::shared_ptr<const MeasurementSet> data, Replan replan);
+  CovarianceTracker(std::shared_ptr<const MeasurementSet> data, Replan replan,
+                    const PoseFormNoise& pose_form = {});
   /// After a stage's sub-problems are solved, before their write-back: the stage, the plan's
   /// parameters it was built from, and every part's problem at its solution. Parts with
   /// nothing free, or whose normal matrix is singular, add no sources of their own.
@@ -77,6 +91,9 @@ class CovarianceTracker {
   Replan replan_;
   std::vector<Eigen::Matrix<double, 6, 6>> row_factor_;  ///< L per row
   int shared_sources_ = 0;
+  /// The shared sources' variance when declared (pose-form rows with --sigma or --sigma-rad);
+  /// negative: estimated from the residuals.
+  double declared_variance_ = -1.0;
   struct Moment {
     double squared_norm = 0, dof = 0;  ///< |r|^2 and m - n at the solution
     double expected = 0;      ///< E|r|^2 per unit tracker variance, what it inherits included
