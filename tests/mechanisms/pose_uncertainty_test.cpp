@@ -216,9 +216,15 @@ TEST_CASE("Predicted pose error against a 200-draw Monte Carlo", "[.uncertainty-
   RandomStream random(11);
   const ups6::Ups6Mechanism ups_truth(
       ups6::PerturbGeometry(ups6::NominalGeometry(ups6::Ups6Design{}), 1e-3, random));
+  const PoseFormData pose_estimated{1e-5, 1e-5 / prs_truth.PlatformRadius(), false};
+  const PoseFormData pose_declared{1e-5, 3e-5 / prs_truth.PlatformRadius(), true};
   for (bool refine : {true, false}) {
     CAPTURE(refine);
     CheckAgainstMonteCarlo(Run(prs_nominal, prs_truth, 6, 0.075, 1e-5, 200, refine));
+    CheckAgainstMonteCarlo(
+        Run(prs_nominal, prs_truth, 6, 0.075, 1e-5, 200, refine, 1, &pose_estimated));
+    CheckAgainstMonteCarlo(
+        Run(prs_nominal, prs_truth, 6, 0.075, 1e-5, 200, refine, 1, &pose_declared));
     CheckAgainstMonteCarlo(
         Run(ups_nominal, ups_truth, 3, ups6::kDefaultInputRange, 1e-5, 200, refine, 8));
   }
