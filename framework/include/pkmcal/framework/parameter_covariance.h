@@ -56,12 +56,12 @@ struct ParameterCovariance {
 /// a sub-problem's own term is -(J^T J)^-1 J^T K L over them, K the derivative of its
 /// residuals with respect to their rows' poses (central differences of the plan remade on
 /// moved poses), L the factor of a row's pose covariance per unit tracker noise
-/// (MeasuredPoseCovariance). The tracker noise (one sigma in points form; a position and an
-/// orientation sigma in pose form, in the ratio of PoseFormNoise) is estimated at the end from
-/// every such sub-problem's residuals, their expected squared norms computed with what they
-/// inherit. Sub-problems whose residuals do not stack row by row keep sources of their own, as
-/// without the rows; beyond kMaxSharedNoiseRows rows (the factor grows with rows x parameters) all
-/// do.
+/// (MeasuredPoseCovariance; in pose form diag(1, 1, 1, rho) of PoseFormNoise's ratio). The
+/// tracker noise (one sigma; in pose form the position sigma, unless declared) is estimated at
+/// the end from every such sub-problem's residuals, their expected squared norms computed with
+/// what they inherit. Sub-problems whose residuals do not stack row by row keep sources of
+/// their own, as without the rows; beyond kMaxSharedNoiseRows rows (the factor grows with
+/// rows x parameters) all do.
 class CovarianceTracker {
  public:
   static constexpr int kMaxSharedNoiseRows = 20000;
