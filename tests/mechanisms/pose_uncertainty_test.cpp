@@ -12,6 +12,7 @@
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/forward_kinematics.h"
 #include "pkmcal/framework/random_stream.h"
+#include "pkmcal/framework/residual_noise.h"
 #include "pkmcal/framework/rotation.h"
 #include "pkmcal/framework/simulation.h"
 #include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
@@ -49,6 +50,9 @@ double RmsRelativeError(const std::vector<double>& x) {
 struct PoseFormData {
   double sigma = 0, sigma_rad = 0;
   bool declared = false;
+  /// Instead: the poses fitted to reflectors with `noise` per coordinate (the simulation's
+  /// pose-form output), the points dropped; `sigma`, `sigma_rad` declared if `declared`.
+  bool fitted_to_reflectors = false;
 };
 
 // `draws` noisy measurements of `truth` (reflectors at its joint frames, so the data are in its
@@ -90,8 +94,13 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
     double p = 0, o = 0;
     RandomStream random(static_cast<std::uint64_t>(1000 + draw));
     auto data = std::make_shared<MeasurementSet>(
-        SimulateMeasurements(truth, identify, layout, pose_form ? 0.0 : noise, random).data);
-    if (pose_form) {
+        SimulateMeasurements(truth, identify, layout,
+                             pose_form && !pose_form->fitted_to_reflectors ? 0.0 : noise, random)
+            .data);
+    if (pose_form && pose_form->fitted_to_reflectors) {
+      data->form = MeasurementForm::kPose;
+      for (Measurement& row : data->rows) row.points.reset();
+    } else if (pose_form) {
       data->form = MeasurementForm::kPose;
       for (Measurement& row : data->rows) {
         row.points.reset();
@@ -183,6 +192,37 @@ TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS pose-form d
     CAPTURE(refine);
     CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, sigma, 40, refine, 1, &estimated));
     CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, sigma, 40, refine, 1, &declared));
+  }
+}
+
+// Poses fitted to reflectors: their noise is correlated between position and orientation,
+// which the pose-form model does not have; with its per-coordinate levels declared (from the
+// reflector noise through MeasuredPoseCovariance, averaged over the rows) the prediction is
+// still within the band.
+TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS poses fitted to reflectors",
+          "[uncertainty]") {
+  const prs3::Prs3Mechanism nominal(prs3::NominalGeometry(testing::NominalDesign()));
+  const prs3::Prs3Mechanism truth(testing::PerturbedGeometry());
+  const double sigma = 1e-5;
+  RandomStream random(1);
+  const MeasurementSet exact =
+      SimulateMeasurements(truth, InputGrid(3, 6, 0.075),
+                           CoincidentReflectorLayout(truth.PlatformRadius(), truth.BaseRadius()),
+                           0.0, random)
+          .data;
+  double position = 0, orientation = 0;
+  for (const Measurement& row : exact.rows) {
+    const PoseCovariance c =
+        MeasuredPoseCovariance(row, MeasurementForm::kPoints, TrackerNoise{sigma, 0.0});
+    position += c.topLeftCorner<3, 3>().trace() / 3.0;
+    orientation += c.bottomRightCorner<3, 3>().trace() / 3.0;
+  }
+  const double rows = static_cast<double>(exact.rows.size());
+  const PoseFormData fitted{std::sqrt(position / rows), std::sqrt(orientation / rows), true, true};
+  CAPTURE(fitted.sigma, fitted.sigma_rad);
+  for (bool refine : {true, false}) {
+    CAPTURE(refine);
+    CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, sigma, 40, refine, 1, &fitted));
   }
 }
 
