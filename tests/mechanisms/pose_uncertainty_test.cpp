@@ -12,6 +12,7 @@
 #include "pkmcal/framework/calibration.h"
 #include "pkmcal/framework/forward_kinematics.h"
 #include "pkmcal/framework/random_stream.h"
+#include "pkmcal/framework/residual_noise.h"
 #include "pkmcal/framework/rotation.h"
 #include "pkmcal/framework/simulation.h"
 #include "pkmcal/mechanisms/prs3/prs3_mechanism.h"
@@ -43,11 +44,23 @@ double RmsRelativeError(const std::vector<double>& x) {
   return sd / std::sqrt(static_cast<double>(x.size())) / (2.0 * mean);
 }
 
+// Pose-form data (no reflector points): each measured pose moved by independent Gaussian
+// noise of `sigma` (m) per position coordinate and `sigma_rad` per rotation axis (RetractPose's
+// tangent); `declared`: the calibration is told both levels (`calibrate --sigma --sigma-rad`).
+struct PoseFormData {
+  double sigma = 0, sigma_rad = 0;
+  bool declared = false;
+  /// Instead: the poses fitted to reflectors with `noise` per coordinate (the simulation's
+  /// pose-form output), the points dropped; `sigma`, `sigma_rad` declared if `declared`.
+  bool fitted_to_reflectors = false;
+};
+
 // `draws` noisy measurements of `truth` (reflectors at its joint frames, so the data are in its
 // frames) at the even grid cells, calibrated from `nominal`; errors at every `stride`-th odd
 // cell.
 MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, double range,
-               double noise, int draws, bool refine, int stride = 1) {
+               double noise, int draws, bool refine, int stride = 1,
+               const PoseFormData* pose_form = nullptr) {
   const std::vector<Eigen::VectorXd> grid = InputGrid(truth.num_actuators(), levels, range);
   std::vector<Eigen::VectorXd> identify, held_out;
   int odd = 0;
@@ -70,6 +83,10 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
   options.refine = refine;
   PlanRunOptions run_options;
   run_options.covariance = true;
+  if (pose_form && pose_form->declared) {
+    run_options.pose_form_noise.sigma = pose_form->sigma;
+    run_options.pose_form_noise.sigma_rad = pose_form->sigma_rad;
+  }
   double predicted_p = 0, actual_p = 0, predicted_o = 0, actual_o = 0;
   int count = 0;
   std::vector<double> draw_p, draw_o;  // each draw's mean squared error
@@ -77,7 +94,22 @@ MonteCarlo Run(const Mechanism& nominal, const Mechanism& truth, int levels, dou
     double p = 0, o = 0;
     RandomStream random(static_cast<std::uint64_t>(1000 + draw));
     auto data = std::make_shared<MeasurementSet>(
-        SimulateMeasurements(truth, identify, layout, noise, random).data);
+        SimulateMeasurements(truth, identify, layout,
+                             pose_form && !pose_form->fitted_to_reflectors ? 0.0 : noise, random)
+            .data);
+    if (pose_form && pose_form->fitted_to_reflectors) {
+      data->form = MeasurementForm::kPose;
+      for (Measurement& row : data->rows) row.points.reset();
+    } else if (pose_form) {
+      data->form = MeasurementForm::kPose;
+      for (Measurement& row : data->rows) {
+        row.points.reset();
+        Vector6d delta;
+        for (int k = 0; k < 3; ++k) delta[k] = random.Gaussian(pose_form->sigma);
+        for (int k = 3; k < 6; ++k) delta[k] = random.Gaussian(pose_form->sigma_rad);
+        row.pose = RetractPose(row.pose, delta);
+      }
+    }
     const Calibration calibration =
         Calibrate(nominal, data, GaussNewtonOptimizer(), options, run_options);
     const ParameterCovariance& covariance = calibration.result.covariance;
@@ -146,6 +178,54 @@ TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS seed plan (
   CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, 1e-5, 40, false));
 }
 
+// Pose-form rows: the shared sources of each row's pose noise, diag(sigma, sigma_rad) per
+// coordinate. Noise in the assumed ratio sigma_rad = sigma / platform radius, its scale
+// estimated from the residuals; and a ratio 3x that, declared.
+TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS pose-form data",
+          "[uncertainty]") {
+  const prs3::Prs3Mechanism nominal(prs3::NominalGeometry(testing::NominalDesign()));
+  const prs3::Prs3Mechanism truth(testing::PerturbedGeometry());
+  const double sigma = 1e-5;
+  const PoseFormData estimated{sigma, sigma / truth.PlatformRadius(), false};
+  const PoseFormData declared{sigma, 3.0 * sigma / truth.PlatformRadius(), true};
+  for (bool refine : {true, false}) {
+    CAPTURE(refine);
+    CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, sigma, 40, refine, 1, &estimated));
+    CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, sigma, 40, refine, 1, &declared));
+  }
+}
+
+// Poses fitted to reflectors: their noise is correlated between position and orientation,
+// which the pose-form model does not have; with its per-coordinate levels declared (from the
+// reflector noise through MeasuredPoseCovariance, averaged over the rows) the prediction is
+// still within the band.
+TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-PRS poses fitted to reflectors",
+          "[uncertainty]") {
+  const prs3::Prs3Mechanism nominal(prs3::NominalGeometry(testing::NominalDesign()));
+  const prs3::Prs3Mechanism truth(testing::PerturbedGeometry());
+  const double sigma = 1e-5;
+  RandomStream random(1);
+  const MeasurementSet exact =
+      SimulateMeasurements(truth, InputGrid(3, 6, 0.075),
+                           CoincidentReflectorLayout(truth.PlatformRadius(), truth.BaseRadius()),
+                           0.0, random)
+          .data;
+  double position = 0, orientation = 0;
+  for (const Measurement& row : exact.rows) {
+    const PoseCovariance c =
+        MeasuredPoseCovariance(row, MeasurementForm::kPoints, TrackerNoise{sigma, 0.0});
+    position += c.topLeftCorner<3, 3>().trace() / 3.0;
+    orientation += c.bottomRightCorner<3, 3>().trace() / 3.0;
+  }
+  const double rows = static_cast<double>(exact.rows.size());
+  const PoseFormData fitted{std::sqrt(position / rows), std::sqrt(orientation / rows), true, true};
+  CAPTURE(fitted.sigma, fitted.sigma_rad);
+  for (bool refine : {true, false}) {
+    CAPTURE(refine);
+    CheckAgainstMonteCarlo(Run(nominal, truth, 6, 0.075, sigma, 40, refine, 1, &fitted));
+  }
+}
+
 TEST_CASE("Predicted pose error matches a 40-draw Monte Carlo, 3-RPS seed plan and whole plan",
           "[uncertainty]") {
   const rps3::Rps3Mechanism nominal(rps3::NominalGeometry(rps3::Rps3Design{}));
@@ -176,9 +256,15 @@ TEST_CASE("Predicted pose error against a 200-draw Monte Carlo", "[.uncertainty-
   RandomStream random(11);
   const ups6::Ups6Mechanism ups_truth(
       ups6::PerturbGeometry(ups6::NominalGeometry(ups6::Ups6Design{}), 1e-3, random));
+  const PoseFormData pose_estimated{1e-5, 1e-5 / prs_truth.PlatformRadius(), false};
+  const PoseFormData pose_declared{1e-5, 3e-5 / prs_truth.PlatformRadius(), true};
   for (bool refine : {true, false}) {
     CAPTURE(refine);
     CheckAgainstMonteCarlo(Run(prs_nominal, prs_truth, 6, 0.075, 1e-5, 200, refine));
+    CheckAgainstMonteCarlo(
+        Run(prs_nominal, prs_truth, 6, 0.075, 1e-5, 200, refine, 1, &pose_estimated));
+    CheckAgainstMonteCarlo(
+        Run(prs_nominal, prs_truth, 6, 0.075, 1e-5, 200, refine, 1, &pose_declared));
     CheckAgainstMonteCarlo(
         Run(ups_nominal, ups_truth, 3, ups6::kDefaultInputRange, 1e-5, 200, refine, 8));
   }
