@@ -71,6 +71,18 @@ std::vector<ScaledPart> Scale(const std::vector<DesignPart>& parts) {
   return scaled;
 }
 
+// 0..n-1 in a seeded random order (Fisher-Yates from the back): the order in which an
+// exchange pass visits the chosen rows.
+std::vector<size_t> SeededOrder(size_t n, RandomStream& random) {
+  std::vector<size_t> order(n);
+  for (size_t k = 0; k < n; ++k) order[k] = k;
+  for (size_t k = n; k > 1; --k) {
+    const auto r = static_cast<size_t>(random.Uniform() * static_cast<double>(k));
+    std::swap(order[k - 1], order[std::min(r, k - 1)]);
+  }
+  return order;
+}
+
 size_t CandidateCount(const std::vector<DesignPart>& parts) {
   size_t count = 0;
   for (const DesignPart& part : parts) count = std::max(count, part.rows.size());
@@ -189,12 +201,7 @@ std::vector<int> Search(const std::vector<DesignPart>& parts, int count, RandomS
   // most, while one does.
   for (int pass = 0; pass < options.max_passes && count > 0 && count < candidates; ++pass) {
     if (options.progress) options.progress("exchange", pass, options.max_passes);
-    std::vector<size_t> order(chosen.size());
-    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
-    for (size_t k = order.size(); k > 1; --k) {
-      const auto r = static_cast<size_t>(random.Uniform() * static_cast<double>(k));
-      std::swap(order[k - 1], order[std::min(r, k - 1)]);
-    }
+    const std::vector<size_t> order = SeededOrder(chosen.size(), random);
     bool improved = false;
     for (const size_t position : order) {
       const int i = chosen[position];
@@ -336,12 +343,7 @@ std::vector<int> SelectPoseOptimal(const std::vector<DesignPart>& parts, int cou
   };
   for (int pass = 0; pass < options.max_passes; ++pass) {
     if (options.progress) options.progress("pose exchange", pass, options.max_passes);
-    std::vector<size_t> order(chosen.size());
-    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
-    for (size_t k = order.size(); k > 1; --k) {
-      const auto r = static_cast<size_t>(random.Uniform() * static_cast<double>(k));
-      std::swap(order[k - 1], order[std::min(r, k - 1)]);
-    }
+    const std::vector<size_t> order = SeededOrder(chosen.size(), random);
     bool improved = false;
     for (const size_t position : order) {
       const int i = chosen[position];
