@@ -424,13 +424,21 @@ std::string FormatMeasurementCsv(const MeasurementSet& set,
   for (const std::string& c : comments) out += "# " + c + "\n";
   const int n = set.rows.empty() ? 0 : static_cast<int>(set.rows.front().inputs.size());
   // An id is any text without commas, so it may start with '#'; a line that does is a
-  // comment, so then the id column goes last.
-  const bool id_last = std::any_of(set.rows.begin(), set.rows.end(), [](const Measurement& m) {
+  // comment, so then the id column goes second. Not last: an id may also end in '\r', which
+  // in the last column would read back as a CRLF line end and be lost.
+  const bool id_second = std::any_of(set.rows.begin(), set.rows.end(), [](const Measurement& m) {
     return !TrimBlanks(m.id).empty() && TrimBlanks(m.id).front() == '#';
   });
   std::string line;
   auto end_line = [&](const std::string& id) {
-    out += id_last ? line.substr(1) + "," + id : id + line;
+    if (id_second) {
+      // line is ",first,rest...": the first value column, then the id, then the rest.
+      const size_t second = line.find(',', 1);
+      out += line.substr(1, second - 1) + "," + id;
+      if (second != std::string::npos) out += line.substr(second);
+    } else {
+      out += id + line;
+    }
     out += "\n";
     line.clear();
   };

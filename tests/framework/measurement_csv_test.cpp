@@ -156,7 +156,7 @@ TEST_CASE("Measurement CSV: an id starting with '#' is written where it is not a
                           "m.csv", 3);
   REQUIRE(set.rows.size() == 2);
   const std::string written = FormatMeasurementCsv(set, {});
-  CHECK(written.rfind("q1,q2,q3,x,y,z,qw,qx,qy,qz,id\n", 0) == 0);
+  CHECK(written.rfind("q1,id,q2,q3,x,y,z,qw,qx,qy,qz\n", 0) == 0);
   const MeasurementSet back = ParseMeasurementCsv(written, "w.csv", 3);
   REQUIRE(back.rows.size() == 2);
   CHECK(back.rows[0].id == "#3");
@@ -166,6 +166,20 @@ TEST_CASE("Measurement CSV: an id starting with '#' is written where it is not a
   std::string three(1, '3');  // (not `= "3"`: GCC 12's false -Wrestrict, its bug 105329)
   plain.rows[0].id.swap(three);
   CHECK(FormatMeasurementCsv(plain, {}).rfind("id,q1,q2,q3,x,", 0) == 0);
+}
+
+TEST_CASE("Measurement CSV: an id starting with '#' and ending in '\\r' survives a write-back") {
+  // The bug this catches: the '#' id written in the last column, where its '\r' reads back
+  // as a CRLF line end ('#\r' became '#', found by the fuzz harness; regression input
+  // tests/fuzz/regressions/measurement_csv/hash-id-carriage-return.csv).
+  const MeasurementSet set = ParseMeasurementCsv(
+      "q1,q2,q3,x,y,z,qw,qx,qy,qz,id\n0.1,0.2,0.3,0,0,0.8,1,0,0,0,#\r\r\n", "m.csv", 3);
+  REQUIRE(set.rows.size() == 1);
+  REQUIRE(set.rows[0].id == "#\r");
+  const MeasurementSet back = ParseMeasurementCsv(FormatMeasurementCsv(set, {}), "w.csv", 3);
+  REQUIRE(back.rows.size() == 1);
+  CHECK(back.rows[0].id == "#\r");
+  CHECK(back.rows[0].inputs == set.rows[0].inputs);
 }
 
 TEST_CASE(
