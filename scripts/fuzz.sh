@@ -10,6 +10,10 @@
 # Environment: PKMCAL_FUZZ_CXX (default clang++-14); PKMCAL_FUZZ_FLAGS, the optimisation and
 # debug flags (default -O1 -g1; read when build-fuzz/ is first configured); PKMCAL_FUZZ_MAX_LEN
 # overrides every harness's -max_len (tests/fuzz/CMakeLists.txt sets them).
+# PKMCAL_FUZZ_RUNS=N makes a run reproducible (what CI does): each harness then stops after N
+# executions from the fixed random seed PKMCAL_FUZZ_SEED (default 1), SECONDS only a cap, and
+# it starts from the seeds alone (not from the corpus earlier runs grew, which differs from
+# machine to machine), so the same build finds the same inputs wherever it runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -20,6 +24,10 @@ if ! [[ $seconds =~ ^[0-9]+$ ]] || [ "$seconds" -eq 0 ]; then
   exit 2
 fi
 build=build-fuzz
+if [ -n "${PKMCAL_FUZZ_RUNS:-}" ] && ! [[ $PKMCAL_FUZZ_RUNS =~ ^[1-9][0-9]*$ ]]; then
+  echo "scripts/fuzz.sh: PKMCAL_FUZZ_RUNS must be a positive count, not '$PKMCAL_FUZZ_RUNS'" >&2
+  exit 2
+fi
 
 bash scripts/install-deps.sh fuzz
 start=$(date +%s)
@@ -54,6 +62,11 @@ fuzz_one() {  # NAME EXE SEEDS MAX_LEN [LIBFUZZER-FLAG...]: runs one, writes $ru
   [ -d "tests/fuzz/regressions/$name" ] && dirs+=("$root/tests/fuzz/regressions/$name")
   flags=(-max_total_time="$seconds" -max_len="$max_len" -timeout=25 -rss_limit_mb=2048
          -print_final_stats=1 -artifact_prefix="$run/artifacts/")
+  if [ -n "${PKMCAL_FUZZ_RUNS:-}" ]; then
+    dirs[0]=$run/corpus-reproducible
+    rm -rf "${dirs[0]}" && mkdir -p "${dirs[0]}"
+    flags+=(-runs="$PKMCAL_FUZZ_RUNS" -seed="${PKMCAL_FUZZ_SEED:-1}" -reload=0)
+  fi
   [ -f "tests/fuzz/$name.dict" ] && flags+=(-dict="$root/tests/fuzz/$name.dict")
   t0=$(date +%s)
   rc=0
@@ -98,7 +111,7 @@ for name in "${names[@]}"; do
     done
   else
     echo "fuzz: $name: $execs executions in $elapsed s ($rate exec/s)," \
-         "corpus $(ls "$run/corpus" | wc -l) inputs"
+         "corpus $(ls "$run/corpus${PKMCAL_FUZZ_RUNS:+-reproducible}" | wc -l) inputs"
   fi
 done
 
