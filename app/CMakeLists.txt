@@ -24,6 +24,7 @@ add_executable(pkmcal
   plan_poses_command.cpp
   progress.cpp
   measurement_input.cpp
+  monte_carlo_command.cpp
 )
 target_link_libraries(pkmcal PRIVATE
   pkmcal::framework pkmcal::mechanisms pkmcal::nlopt pkmcal::plugin_loader

@@ -143,3 +143,21 @@ struct CheckPluginOptions {
 int RunCheckPlugin(const MechanismRegistry& registry, const CheckPluginOptions& options);
 
 }  // namespace pkmcal::app
+
+namespace pkmcal::app {
+
+struct MonteCarloOptions {
+  std::string model, truth, inputs, check;  // check: empty for the inputs' own rows
+  std::string form = "points";
+  int draws = 0;
+  double noise = 0.0;
+  unsigned long long seed = 0;
+  bool seed_only = false, json = false;
+  bool per_draw = false;  // with json: every draw's numbers
+};
+/// `monte-carlo` (docs/uncertainty.md): a plan's accuracy and predicted uncertainty against a
+/// known truth, over seeded noise draws.
+int RunMonteCarlo(const MechanismRegistry& registry, const OptimizerRegistry& optimizers,
+                  const MonteCarloOptions& options);
+
+}  // namespace pkmcal::app

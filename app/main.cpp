@@ -259,6 +259,37 @@ int main(int argc, char** argv) {
   cal_cmd->callback(
       [&] { run = [&](const auto& r) { return app::RunCalibrate(r, optimizers, calibrate); }; });
 
+  app::MonteCarloOptions monte_carlo;
+  CLI::App* mc_cmd = app.add_subcommand(
+      "monte-carlo",
+      "A pose plan's calibration accuracy and predicted uncertainty, against a known truth");
+  mc_cmd->add_option("--model", monte_carlo.model, "Nominal model to calibrate from (JSON)")
+      ->required();
+  mc_cmd->add_option("--truth", monte_carlo.truth, "The true machine (simulate --truth-out)")
+      ->required();
+  mc_cmd->add_option("--inputs", monte_carlo.inputs, "The plan: inputs file to measure (CSV)")
+      ->required();
+  mc_cmd->add_option("--check", monte_carlo.check,
+                     "Inputs file where the errors are taken (default: --inputs' rows)");
+  mc_cmd->add_option("--draws", monte_carlo.draws, "Noise draws (at least 2)")
+      ->check(app::WholeNumberIn(0, 1000000))
+      ->required();
+  mc_cmd
+      ->add_option("--noise", monte_carlo.noise,
+                   "Standard deviation of the noise on each reflector coordinate (m; > 0)")
+      ->check(app::NonNegativeNumber())
+      ->required();
+  mc_cmd->add_option("--form", monte_carlo.form, "points or pose")->capture_default_str();
+  mc_cmd->add_option("--seed", monte_carlo.seed, "Seed of the draws' seeds")
+      ->check(app::WholeNumberIn(0, std::numeric_limits<unsigned long long>::max()))
+      ->capture_default_str();
+  mc_cmd->add_flag("--seed-only", monte_carlo.seed_only, "Calibrate with the staged steps alone");
+  mc_cmd->add_flag("--json", monte_carlo.json, "One JSON object on stdout");
+  mc_cmd->add_flag("--per-draw", monte_carlo.per_draw, "With --json: every draw's numbers")
+      ->needs("--json");
+  mc_cmd->callback(
+      [&] { run = [&](const auto& r) { return app::RunMonteCarlo(r, optimizers, monte_carlo); }; });
+
   app::BenchOptions bench;
   CLI::App* bench_cmd = app.add_subcommand(
       "bench", "Calibrate the same data with every method and optimizer, timed and validated");

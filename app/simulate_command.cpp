@@ -9,6 +9,7 @@
 #include "pkmcal/framework/inputs_csv.h"
 #include "pkmcal/framework/measurement_csv.h"
 #include "pkmcal/framework/simulation.h"
+#include "simulated_files.h"
 
 namespace pkmcal::app {
 namespace {
@@ -19,33 +20,9 @@ constexpr double kReflectorHeight = 0.024;
 
 }  // namespace
 
-int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& options) {
-  if (options.form != "pose" && options.form != "points") {
-    throw UsageError(fmt::format("--form: '{}' is neither 'pose' nor 'points'", options.form));
-  }
-  if (options.grid < 1) throw UsageError(fmt::format("--grid: {} is not positive", options.grid));
-  if (!(options.noise >= 0.0)) throw UsageError("--noise: must be >= 0 (metres)");
-  if (!(options.perturb >= 0.0)) throw UsageError("--perturb: must be >= 0 (metres)");
-  if (!(options.perturb_gains >= 0.0 && options.perturb_gains < 0.5)) {
-    throw UsageError("--perturb-gains: must be in [0, 0.5) (a relative gain error)");
-  }
-  // Outputs that cannot be written, or clash with each other or an input, fail before any work.
-  const std::vector<std::string> inputs = CommandInputs(registry, {options.model, options.inputs});
-  CheckOutputs({options.out, options.split_out, options.truth_out}, inputs);
-  const LoadedModel model = LoadModel(registry, options.model);
-  const MechanismType& type = registry.Find(model.mechanism->name());
-  const double range = options.range >= 0.0 ? options.range : type.default_input_range;
+SimulatedFiles SimulateFiles(const LoadedModel& model, const SimulateOptions& options, double range,
+                             const std::vector<InputRow>& input_rows) {
   const int actuators = model.mechanism->num_actuators();
-  // --inputs: the configurations of an inputs file instead of the grid.
-  std::vector<InputRow> input_rows;
-  if (!options.inputs.empty()) input_rows = ReadInputsCsv(options.inputs, actuators);
-  const double configurations = input_rows.empty() ? std::pow(options.grid, actuators)
-                                                   : static_cast<double>(input_rows.size());
-  if (input_rows.empty() && configurations > 2e6) {
-    throw UsageError(
-        fmt::format("--grid {}: {} configurations is more than 2e6", options.grid, configurations));
-  }
-
   ExperimentOptions experiment_options;
   experiment_options.levels = options.grid;
   experiment_options.range = range;
@@ -83,32 +60,68 @@ int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& option
                 options.perturb, gains_text, options.seed)};
   if (experiment.skipped > 0) {
     comments.push_back(fmt::format("skipped {} unreachable configurations", experiment.skipped));
-    std::fprintf(stderr, "pkmcal simulate: skipped %d unreachable configurations of %.0f\n",
-                 experiment.skipped, configurations);
   }
   MeasurementSet identify = options.split_out.empty() ? experiment.all.data : experiment.identify;
   MeasurementSet& holdout = experiment.validate;
   identify.form = holdout.form = form;
-  if (identify.rows.empty()) throw Error("simulate: no reachable configuration to write");
+  SimulatedFiles files;
+  files.skipped = experiment.skipped;
+  files.rows = static_cast<int>(identify.rows.size());
+  if (identify.rows.empty()) return files;
 
-  std::string truth;
   if (!options.truth_out.empty()) {
     // The true machine in the data's frames: those of the reflector triangles.
     ModelWriter identified;
     experiment.truth->WriteIdentified(identified);
-    truth = model.file.WithIdentified(std::move(identified)).Format();
+    files.truth = model.file.WithIdentified(std::move(identified)).Format();
   }
   auto with = [&](std::vector<std::string> c, const char* which) {
     if (!options.split_out.empty()) c.push_back(fmt::format("checkerboard split: {} rows", which));
     return c;
   };
-  std::vector<OutputFile> outputs = {
-      {options.out, FormatMeasurementCsv(identify, with(comments, "identify"))}};
+  files.out = FormatMeasurementCsv(identify, with(comments, "identify"));
   if (!options.split_out.empty()) {
-    outputs.push_back(
-        {options.split_out, FormatMeasurementCsv(holdout, with(comments, "validate"))});
+    files.split_out = FormatMeasurementCsv(holdout, with(comments, "validate"));
   }
-  if (!truth.empty()) outputs.push_back({options.truth_out, truth});
+  return files;
+}
+
+int RunSimulate(const MechanismRegistry& registry, const SimulateOptions& options) {
+  if (options.form != "pose" && options.form != "points") {
+    throw UsageError(fmt::format("--form: '{}' is neither 'pose' nor 'points'", options.form));
+  }
+  if (options.grid < 1) throw UsageError(fmt::format("--grid: {} is not positive", options.grid));
+  if (!(options.noise >= 0.0)) throw UsageError("--noise: must be >= 0 (metres)");
+  if (!(options.perturb >= 0.0)) throw UsageError("--perturb: must be >= 0 (metres)");
+  if (!(options.perturb_gains >= 0.0 && options.perturb_gains < 0.5)) {
+    throw UsageError("--perturb-gains: must be in [0, 0.5) (a relative gain error)");
+  }
+  // Outputs that cannot be written, or clash with each other or an input, fail before any work.
+  const std::vector<std::string> inputs = CommandInputs(registry, {options.model, options.inputs});
+  CheckOutputs({options.out, options.split_out, options.truth_out}, inputs);
+  const LoadedModel model = LoadModel(registry, options.model);
+  const MechanismType& type = registry.Find(model.mechanism->name());
+  const double range = options.range >= 0.0 ? options.range : type.default_input_range;
+  const int actuators = model.mechanism->num_actuators();
+  // --inputs: the configurations of an inputs file instead of the grid.
+  std::vector<InputRow> input_rows;
+  if (!options.inputs.empty()) input_rows = ReadInputsCsv(options.inputs, actuators);
+  const double configurations = input_rows.empty() ? std::pow(options.grid, actuators)
+                                                   : static_cast<double>(input_rows.size());
+  if (input_rows.empty() && configurations > 2e6) {
+    throw UsageError(
+        fmt::format("--grid {}: {} configurations is more than 2e6", options.grid, configurations));
+  }
+
+  const SimulatedFiles files = SimulateFiles(model, options, range, input_rows);
+  if (files.skipped > 0) {
+    std::fprintf(stderr, "pkmcal simulate: skipped %d unreachable configurations of %.0f\n",
+                 files.skipped, configurations);
+  }
+  if (files.rows == 0) throw Error("simulate: no reachable configuration to write");
+  std::vector<OutputFile> outputs = {{options.out, files.out}};
+  if (!options.split_out.empty()) outputs.push_back({options.split_out, files.split_out});
+  if (!files.truth.empty()) outputs.push_back({options.truth_out, files.truth});
   WriteOutputs(outputs, inputs);
   return 0;
 }

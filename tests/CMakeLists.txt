@@ -195,6 +195,11 @@ add_test(NAME cli.plan_poses
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/plan_poses_test.sh $<TARGET_FILE:pkmcal>
           $<TARGET_FILE:pkmcal_test_plugin_6pus>)
 set_tests_properties(cli.plan_poses PROPERTIES LABELS cli)
+# `pkmcal monte-carlo` (docs/uncertainty.md): predicted against actual on known truth, one
+# draw redone by hand, determinism, progress on a terminal, bad input.
+add_test(NAME cli.monte_carlo
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/monte_carlo_test.sh $<TARGET_FILE:pkmcal>)
+set_tests_properties(cli.monte_carlo PROPERTIES LABELS cli)
 # ik --independent, plugins --json independent_coordinates (the deltas).
 add_test(NAME cli.independent
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/independent_test.sh $<TARGET_FILE:pkmcal>)
