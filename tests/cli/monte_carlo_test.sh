@@ -72,7 +72,7 @@ for key, unit in (("position", "m"), ("orientation", "rad")):
 for plan in whole seed-only; do
   flags=()
   if [ "$plan" = seed-only ]; then flags=(--seed-only); fi
-  expect_ok "3-PRS $plan: 40 draws" -- "${MC[@]}" --check c.csv --draws 40 "${flags[@]}" \
+  expect_ok "3-PRS $plan: 80 draws" -- "${MC[@]}" --check c.csv --draws 80 "${flags[@]}" \
     --json --per-draw
   cp "$OUT" "prs-$plan.json"
   if why=$(json_holds "prs-$plan.json" "$ratio_ok" 2>&1); then
