@@ -271,8 +271,8 @@ int main(int argc, char** argv) {
       ->required();
   mc_cmd->add_option("--check", monte_carlo.check,
                      "Inputs file where the errors are taken (default: --inputs' rows)");
-  mc_cmd->add_option("--draws", monte_carlo.draws, "Noise draws (at least 2)")
-      ->check(app::WholeNumberIn(0, 1000000))
+  mc_cmd->add_option("--draws", monte_carlo.draws, "Noise draws")
+      ->check(app::WholeNumberIn(2, 1000000))
       ->required();
   mc_cmd
       ->add_option("--noise", monte_carlo.noise,

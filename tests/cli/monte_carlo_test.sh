@@ -167,7 +167,8 @@ fi
 # --- bad input -----------------------------------------------------------------------------------
 printf 'id,q1,q2,q3\n' >header-only.csv
 : >empty.csv
-expect_fail 2 "--draws 1" "--draws" "below 2" -- "${MC[@]}" --draws 1
+expect_fail 2 "--draws 1" "--draws" "outside \[2," -- "${MC[@]}" --draws 1
+expect_fail 2 "--draws -3" "--draws" "negative" -- "${MC[@]}" --draws -3
 expect_fail 2 "--noise -1" "--noise" -- "${BASE[@]}" --draws 4 --noise -1
 expect_fail 2 "--noise inf" "--noise" "finite" -- "${BASE[@]}" --draws 4 --noise inf
 expect_fail 2 "--noise nan" "--noise" -- "${BASE[@]}" --draws 4 --noise nan
