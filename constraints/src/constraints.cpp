@@ -60,16 +60,21 @@ void PointOnPlane::Evaluate(const double* const* blocks, double* residuals,
 
 void PointOnPlane::EvaluateRows(int begin, int end, const double* const* blocks, double* residuals,
                                 double* const* jacobians) const {
-  const Vec3 n(blocks[0]), s(blocks[2]);
+  // The blocks' values and the Jacobians' pointers as locals: read through the pointers, every
+  // store of a residual or Jacobian entry (a double that might alias them) made the compiler
+  // load them again. The same arithmetic.
+  const Eigen::Vector3d n = Vec3(blocks[0]), s = Vec3(blocks[2]);
   const double d = blocks[1][0];
+  double* const dn = jacobians ? jacobians[0] : nullptr;
+  double* const dd = jacobians ? jacobians[1] : nullptr;
+  double* const ds = jacobians ? jacobians[2] : nullptr;
   for (int i = 0; i < end - begin; ++i) {
     const Pose& pose = poses_[static_cast<size_t>(begin + i)];
     const Eigen::Vector3d point = pose.rotation * s + pose.position;
     residuals[i] = n.dot(point) - d;
-    if (!jacobians) continue;
-    if (jacobians[0]) Put(jacobians[0] + 3 * i, point.transpose());
-    if (jacobians[1]) jacobians[1][i] = -1.0;
-    if (jacobians[2]) Put(jacobians[2] + 3 * i, n.transpose() * pose.rotation);
+    if (dn) Put(dn + 3 * i, point.transpose());
+    if (dd) dd[i] = -1.0;
+    if (ds) Put(ds + 3 * i, n.transpose() * pose.rotation);
   }
 }
 
@@ -89,22 +94,28 @@ void PointOnSlidingSphere::EvaluateRows(int begin, int end, const double* const*
 void PointOnSlidingSphere::ScaledRows(int begin, int end, const double* const* blocks, double gain,
                                       double* residuals, double* const* jacobians,
                                       double* d_scaled_input) const {
-  const Vec3 s(blocks[0]), Q(blocks[1]), qhat(blocks[2]);
+  // Values and Jacobian pointers as locals (PointOnPlane::EvaluateRows says why).
+  const Eigen::Vector3d s = Vec3(blocks[0]), Q = Vec3(blocks[1]), qhat = Vec3(blocks[2]);
   const double l = blocks[3][0];
+  const double* const input = inputs().data();
+  double* const ds = jacobians ? jacobians[0] : nullptr;
+  double* const dQ = jacobians ? jacobians[1] : nullptr;
+  double* const dqhat = jacobians ? jacobians[2] : nullptr;
+  double* const dl = jacobians ? jacobians[3] : nullptr;
   for (int i = 0; i < end - begin; ++i) {
     const size_t k = static_cast<size_t>(begin + i);
     const Pose& pose = poses_[k];
-    const double q = gain * inputs()[k];
+    const double q = gain * input[k];
     const Eigen::Vector3d e = pose.rotation * s + pose.position - Q - q * qhat;
     const double length = e.norm();
     residuals[i] = length - l;
     if (d_scaled_input) d_scaled_input[i] = -qhat.dot(e) / length;
     if (!jacobians) continue;
     const Eigen::RowVector3d direction = e.transpose() / length;
-    if (jacobians[0]) Put(jacobians[0] + 3 * i, direction * pose.rotation);
-    if (jacobians[1]) Put(jacobians[1] + 3 * i, -direction);
-    if (jacobians[2]) Put(jacobians[2] + 3 * i, -q * direction);
-    if (jacobians[3]) jacobians[3][i] = -1.0;
+    if (ds) Put(ds + 3 * i, direction * pose.rotation);
+    if (dQ) Put(dQ + 3 * i, -direction);
+    if (dqhat) Put(dqhat + 3 * i, -q * direction);
+    if (dl) dl[i] = -1.0;
   }
 }
 
@@ -158,25 +169,29 @@ void PlanarPointOnSlidingCircle::ScaledRows(int begin, int end, const double* co
                                             double gain, double* residuals,
                                             double* const* jacobians,
                                             double* d_scaled_input) const {
-  const Eigen::Map<const Eigen::Vector2d> r_Q(blocks[0]);
+  // Values and Jacobian pointers as locals (PointOnPlane::EvaluateRows says why).
+  const Eigen::Vector2d r_Q = Eigen::Map<const Eigen::Vector2d>(blocks[0]);
   const double phi = blocks[1][0], l = blocks[2][0];
   const Eigen::Vector2d direction(std::cos(phi), std::sin(phi));
   const Eigen::Vector2d normal(-direction.y(), direction.x());
+  const double* const input = inputs().data();
+  double* const dr = jacobians ? jacobians[0] : nullptr;
+  double* const dphi = jacobians ? jacobians[1] : nullptr;
+  double* const dl = jacobians ? jacobians[2] : nullptr;
   for (int i = 0; i < end - begin; ++i) {
     const size_t k = static_cast<size_t>(begin + i);
-    const double q = gain * inputs()[k];
+    const double q = gain * input[k];
     const Eigen::Vector2d e = r_Q + q * direction - points_[k];
     const double length = e.norm();
     residuals[i] = length - l;
     const Eigen::Vector2d unit = e / length;
     if (d_scaled_input) d_scaled_input[i] = unit.dot(direction);
-    if (!jacobians) continue;
-    if (jacobians[0]) {
-      jacobians[0][2 * i] = unit.x();
-      jacobians[0][2 * i + 1] = unit.y();
+    if (dr) {
+      dr[2 * i] = unit.x();
+      dr[2 * i + 1] = unit.y();
     }
-    if (jacobians[1]) jacobians[1][i] = q * unit.dot(normal);
-    if (jacobians[2]) jacobians[2][i] = -1.0;
+    if (dphi) dphi[i] = q * unit.dot(normal);
+    if (dl) dl[i] = -1.0;
   }
 }
 
