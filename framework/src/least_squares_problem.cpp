@@ -557,6 +557,11 @@ std::vector<Eigen::VectorXd> LeastSquaresProblem::SaveState() const {
   return state;
 }
 
+void LeastSquaresProblem::SaveState(std::vector<Eigen::VectorXd>* state) const {
+  state->resize(free_blocks_.size());
+  for (size_t f = 0; f < free_blocks_.size(); ++f) (*state)[f] = free_blocks_[f]->value;
+}
+
 void LeastSquaresProblem::RestoreState(const std::vector<Eigen::VectorXd>& state) {
   ++cache_.point;
   for (size_t f = 0; f < free_blocks_.size(); ++f) free_blocks_[f]->value = state[f];

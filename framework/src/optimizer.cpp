@@ -112,6 +112,7 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
   Eigen::MatrixXd weighted_normal;
   Eigen::VectorXd weighted_gradient, step;
   Eigen::LDLT<Eigen::MatrixXd> ldlt;
+  std::vector<Eigen::VectorXd> saved;  // the point before a step (its storage reused)
   while (summary.iterations < options.max_iterations) {
     // Eqs. (11), (15): the full Gauss-Newton step, in the tangent space.
     if (robust) {
@@ -129,7 +130,7 @@ SolverSummary GaussNewtonOptimizer::Solve(LeastSquaresProblem& problem,
       summary.message = "non-finite Gauss-Newton step";
       return summary;
     }
-    const std::vector<Eigen::VectorXd> saved = problem.SaveState();
+    problem.SaveState(&saved);
     problem.Plus(step);
     ++summary.iterations;
     evaluate();  // refreshes `residuals`: the same storage, the new point
@@ -214,6 +215,7 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
   // so start almost at Gauss-Newton and let rejected steps raise it.
   Eigen::LDLT<Eigen::MatrixXd> ldlt;
   Eigen::VectorXd step;
+  std::vector<Eigen::VectorXd> saved;  // the point before a step (its storage reused)
   double lambda = 1e-9;
   double nu = 2.0;
   int rejections = 0;
@@ -229,7 +231,7 @@ SolverSummary LevenbergMarquardtOptimizer::Solve(LeastSquaresProblem& problem,
       summary.message = "non-finite Levenberg-Marquardt step";
       return summary;
     }
-    const std::vector<Eigen::VectorXd> saved = problem.SaveState();
+    problem.SaveState(&saved);
     problem.Plus(step);
     problem.Evaluate(&trial_r, nullptr);
     ++summary.evaluations;

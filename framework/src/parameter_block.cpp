@@ -8,12 +8,19 @@
 
 namespace pkmcal {
 
-ParameterBlock& ParameterStore::Add(ParameterBlock block) {
-  // One look-up: where the name would go, reused to insert it.
-  const auto at = index_.lower_bound(block.name);
-  if (at != index_.end() && at->first == block.name) {
-    throw Error(fmt::format("parameter block '{}' exists", block.name));
+ParameterBlock* ParameterStore::Find(std::string_view name) const {
+  if (blocks_.size() >= kIndexedFrom) {
+    const auto it = index_.find(name);
+    return it == index_.end() ? nullptr : blocks_[it->second].get();
   }
+  for (const std::unique_ptr<ParameterBlock>& block : blocks_) {
+    if (block->name == name) return block.get();
+  }
+  return nullptr;
+}
+
+ParameterBlock& ParameterStore::Add(ParameterBlock block) {
+  if (Find(block.name)) throw Error(fmt::format("parameter block '{}' exists", block.name));
   if (!block.manifold) block.manifold = std::make_shared<EuclideanManifold>(block.value.size());
   if (block.manifold->AmbientSize() != block.value.size()) {
     throw Error(fmt::format("parameter block '{}': {} values for a {} of ambient size {}",
@@ -22,12 +29,19 @@ ParameterBlock& ParameterStore::Add(ParameterBlock block) {
   }
   // Stores grow a block at a time: room for a plan's blocks at once, not a regrowth (and a
   // copy of every name) at each power of two.
-  if (names_.size() == names_.capacity()) names_.reserve(std::max<size_t>(32, 2 * names_.size()));
+  if (names_.size() == names_.capacity()) {
+    const size_t room = std::max<size_t>(32, 2 * names_.size());
+    names_.reserve(room);
+    blocks_.reserve(room);
+  }
   names_.push_back(block.name);
-  auto owned = std::make_unique<ParameterBlock>(std::move(block));
-  ParameterBlock& ref = *owned;
-  index_.emplace_hint(at, ref.name, std::move(owned));
-  return ref;
+  blocks_.push_back(std::make_unique<ParameterBlock>(std::move(block)));
+  if (blocks_.size() == kIndexedFrom) {  // large enough to hash: every name so far
+    for (size_t k = 0; k < blocks_.size(); ++k) index_.emplace(blocks_[k]->name, k);
+  } else if (blocks_.size() > kIndexedFrom) {
+    index_.emplace(blocks_.back()->name, blocks_.size() - 1);
+  }
+  return *blocks_.back();
 }
 
 ParameterBlock& ParameterStore::AddEuclidean(const std::string& name,
@@ -45,20 +59,20 @@ ParameterBlock& ParameterStore::AddUnitVector(const std::string& name,
 }
 
 ParameterBlock& ParameterStore::Get(const std::string& name) {
-  const auto it = index_.find(name);
-  if (it == index_.end()) throw Error(fmt::format("no parameter block '{}'", name));
-  return *it->second;
+  ParameterBlock* block = Find(name);
+  if (!block) throw Error(fmt::format("no parameter block '{}'", name));
+  return *block;
 }
 
 const ParameterBlock& ParameterStore::Get(const std::string& name) const {
-  const auto it = index_.find(name);
-  if (it == index_.end()) throw Error(fmt::format("no parameter block '{}'", name));
-  return *it->second;
+  const ParameterBlock* block = Find(name);
+  if (!block) throw Error(fmt::format("no parameter block '{}'", name));
+  return *block;
 }
 
 void ParameterStore::Put(const ParameterBlock& block) {
-  if (const auto it = index_.find(block.name); it != index_.end()) {
-    it->second->value = block.value;
+  if (ParameterBlock* existing = Find(block.name)) {
+    existing->value = block.value;
   } else {
     Add(block);
   }

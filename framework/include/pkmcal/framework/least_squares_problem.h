@@ -90,6 +90,8 @@ class LeastSquaresProblem {
 
   /// The free blocks' values, to restore after a rejected step.
   std::vector<Eigen::VectorXd> SaveState() const;
+  /// The same into `state`, reusing its storage (an optimizer saves the point at every step).
+  void SaveState(std::vector<Eigen::VectorXd>* state) const;
   void RestoreState(const std::vector<Eigen::VectorXd>& state);
 
   ParameterStore& store() const { return *store_; }

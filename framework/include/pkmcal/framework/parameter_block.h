@@ -6,6 +6,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "pkmcal/framework/manifold.h"
@@ -32,7 +34,7 @@ class ParameterStore {
   ParameterBlock& AddScalar(const std::string& name, double value);
   ParameterBlock& AddUnitVector(const std::string& name, const Eigen::Vector3d& value);
 
-  bool Has(const std::string& name) const { return index_.count(name) > 0; }
+  bool Has(const std::string& name) const { return Find(name) != nullptr; }
   /// The block of that name; throws Error naming it if there is none.
   ParameterBlock& Get(const std::string& name);
   const ParameterBlock& Get(const std::string& name) const;
@@ -41,8 +43,15 @@ class ParameterStore {
   const std::vector<std::string>& Names() const { return names_; }
 
  private:
+  // The block of that name, or null. A plan's stores hold a few dozen blocks at most: they are
+  // searched in order (no tree of strings to build for every sub-problem's store, nor a node
+  // allocated per block); a store of more than kIndexedFrom blocks is also hashed by name.
+  ParameterBlock* Find(std::string_view name) const;
+  static constexpr size_t kIndexedFrom = 32;
+
   std::vector<std::string> names_;
-  std::map<std::string, std::unique_ptr<ParameterBlock>> index_;
+  std::vector<std::unique_ptr<ParameterBlock>> blocks_;  // as names_, in insertion order
+  std::unordered_map<std::string_view, size_t> index_;   // their names (views of the blocks')
 };
 
 /// A deep copy of a store.
