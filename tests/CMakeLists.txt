@@ -73,6 +73,7 @@ set(pkmcal_test_sources
   app/measurement_input_test.cpp
   app/validation_output_test.cpp
   plugins/plugin_loader_test.cpp
+  framework/parameter_store_test.cpp
 )
 # The simulated test machines (tests/support/test_machines.h), compiled once for the test
 # executables that use them.
