@@ -30,6 +30,13 @@ bool Converged(const Vec<N>& step, double before, double after) {
   return std::abs(before - after) / std::max(before, 1e-300) < kRelativeRmsTolerance;
 }
 
+// The fallback of SolveLower, at dynamic size: one instantiation of the QR for every N (the
+// fixed-size QR of 4, 6 and 10 unknowns was about half of this file's compile time,
+// docs/testing.md), and it only runs when LDLT fails, off the timed fast path.
+Eigen::VectorXd SolveByQr(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
+  return A.colPivHouseholderQr().solve(b);
+}
+
 // A x = b with A's lower triangle filled: LDLT, or QR of the full matrix when A is not
 // positive definite.
 template <int N>
@@ -41,7 +48,7 @@ Vec<N> SolveLower(const Mat<N>& A, const Vec<N>& b) {
   }
   Mat<N> full = A;
   full.template triangularView<Eigen::StrictlyUpper>() = A.transpose();
-  return full.colPivHouseholderQr().solve(b);
+  return SolveByQr(full, b);
 }
 
 // The rank-one update of the normal equations by one Jacobian row j and residual r (lower
