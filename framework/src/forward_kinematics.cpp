@@ -5,6 +5,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <utility>
 
 namespace pkmcal {
@@ -150,19 +151,33 @@ ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
   Vector6d c;
   Matrix6d J;
   ClosureJacobians jacobians;
-  jacobians.J_c_pose = &J;
+  // Chord steps: once a Newton step is below options.chord_radius (m or rad), the pose is so close
+  // to the solution that the closure Jacobian barely changes over the remaining steps, and
+  // the following steps reuse its factorization (no Jacobian, no new LU). Their error
+  // contracts linearly by about the relative change of J over the distance covered (~1e-4
+  // per step from 1e-5 m), against Newton's quadratic rate, for one more closure
+  // evaluation at most. A chord step that does not at least halve the previous step goes
+  // back to Newton. Only the bound's factorization is kept (where Eigen's estimate decides,
+  // every step is a Newton step).
+  std::optional<Lu6> lu;
+  bool chord = false;        // the next step reuses the factorization
+  bool after_chord = false;  // the pose is a chord step's
+  double previous_step = 0.0;
   bool small_step = false;
   for (;;) {
-    // After a negligible step this evaluation is the last (it decides acceptance): no
-    // Jacobian is wanted.
-    jacobians.J_c_pose = small_step ? nullptr : &J;
+    // After a negligible step this evaluation is the last (it decides acceptance), and a
+    // chord step reuses the factorization: no Jacobian is wanted.
+    jacobians.J_c_pose = small_step || chord ? nullptr : &J;
     mechanism.EvaluateClosure(inputs, result.pose, &c, jacobians);
     result.residual_norm = c.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(result.residual_norm)) {
       result.status = ForwardKinematicsStatus::kNotConverged;
       return result;
     }
-    if (result.residual_norm <= options.exact_residual || small_step) {
+    // After a chord step a small residual is no stop: the pose may still be a few times
+    // the residual off (a residual of 1e-15 m is ~5e-15 rad at a lever of 0.2 m), where
+    // Newton's quadratic step would have landed on round-off; the step test below decides.
+    if ((!after_chord && result.residual_norm <= options.exact_residual) || small_step) {
       if (result.residual_norm > options.accepted_residual) {
         result.status = ForwardKinematicsStatus::kNotConverged;
       } else {
@@ -176,19 +191,24 @@ ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
       result.status = ForwardKinematicsStatus::kNotConverged;
       return result;
     }
-    // The reciprocal condition estimate guards against a singular configuration; a cheap
-    // bound from the factors spares it where the matrix is certainly far from singular.
-    const Lu6 lu(J);
     Vector6d step;
-    if (lu.CertainlyAbove(1e-14)) {
-      step = -lu.Solve(c);
+    if (chord) {
+      step = -lu->Solve(c);
     } else {
-      const Eigen::PartialPivLU<Matrix6d> exact(J);
-      if (!(exact.rcond() > 1e-14)) {
-        result.status = ForwardKinematicsStatus::kSingular;
-        return result;
+      // The reciprocal condition estimate guards against a singular configuration; a cheap
+      // bound from the factors spares it where the matrix is certainly far from singular.
+      lu.emplace(J);
+      if (lu->CertainlyAbove(1e-14)) {
+        step = -lu->Solve(c);
+      } else {
+        lu.reset();
+        const Eigen::PartialPivLU<Matrix6d> exact(J);
+        if (!(exact.rcond() > 1e-14)) {
+          result.status = ForwardKinematicsStatus::kSingular;
+          return result;
+        }
+        step = -exact.solve(c);
       }
-      step = -exact.solve(c);
     }
     if (result.iterations == 0 &&
         (step.head<3>().lpNorm<Eigen::Infinity>() > options.first_step_position ||
@@ -198,7 +218,20 @@ ForwardKinematicsResult SolveForwardKinematicsFrom(const Mechanism& mechanism,
     }
     result.pose = RetractPose(result.pose, step);
     ++result.iterations;
-    small_step = step.lpNorm<Eigen::Infinity>() <= options.step_tolerance;
+    const double step_norm = step.lpNorm<Eigen::Infinity>();
+    small_step = step_norm <= options.step_tolerance;
+    after_chord = chord;
+    if (chord) {
+      // The error left after a chord step is about the step times the contraction seen,
+      // step / previous step: a negligible step is one that leaves round-off (~1e-17).
+      small_step = small_step && step_norm * step_norm <= 1e-17 * previous_step;
+    }
+    if (chord && !(step_norm <= 0.5 * previous_step)) {
+      chord = false;  // not contracting: the next step is Newton's
+    } else if (!chord) {
+      chord = lu.has_value() && options.chord_radius > 0.0 && step_norm <= options.chord_radius;
+    }
+    previous_step = step_norm;
   }
 }
 
@@ -225,6 +258,8 @@ ForwardKinematicsResult SolveForwardKinematicsNear(const Mechanism& mechanism,
     warm_options.max_iterations = std::min(options.max_iterations, trust.max_iterations);
     warm_options.first_step_position = std::min(options.first_step_position, trust.position_m);
     warm_options.first_step_rotation = std::min(options.first_step_rotation, trust.rotation_rad);
+    // The hint lies within the model's error of the solution: chord steps finish it.
+    if (warm_options.chord_radius == 0.0) warm_options.chord_radius = 1e-3;
     ForwardKinematicsResult warm =
         SolveForwardKinematicsFrom(mechanism, inputs, hint, warm_options);
     // converged() includes the working-assembly-mode test; the distance test keeps a hint

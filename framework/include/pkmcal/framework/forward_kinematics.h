@@ -24,6 +24,12 @@ struct ForwardKinematicsOptions {
   /// warm start that far from a solution is not worth finishing.
   double first_step_position = std::numeric_limits<double>::infinity();
   double first_step_rotation = std::numeric_limits<double>::infinity();
+  /// Once a Newton step is at most this (m or rad), the following steps are chord steps:
+  /// they reuse that step's factorization of the closure Jacobian (no Jacobian evaluated, no
+  /// new LU) and converge linearly instead of quadratically. 0: every step is Newton's.
+  /// SolveForwardKinematicsNear sets 1e-3 for its warm start (a start within ~1e-5 of the
+  /// solution); a cold start keeps Newton's quadratic steps.
+  double chord_radius = 0.0;
 };
 
 enum class ForwardKinematicsStatus {
