@@ -27,6 +27,7 @@ target_compile_options(pkmcal_catch_main PRIVATE -O0)
 set(pkmcal_test_sources
   framework/rotation_test.cpp
   framework/forward_kinematics_test.cpp
+  framework/pose_error_test.cpp
   framework/reflector_frame_test.cpp
   framework/measurement_csv_test.cpp
   framework/measurement_csv_benchmark_test.cpp
