@@ -231,13 +231,13 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
     report.name = stage.name;
     std::vector<AppliedChoices> applied(parts.size());
     // The data must determine every sub-problem before anything is solved.
-    for (size_t k = 0; k < parts.size(); ++k) {
+    const auto check = [&](size_t k) {
       SubProblem& part = parts[k];
       if (!part.problem) {
         throw PlanError(fmt::format("stage '{}', {}: no problem built", stage.name, part.label));
       }
       applied[k] = ApplyBlockChoices(options.choices, plan.initial(), *part.problem, &matched);
-      if (part.problem->TangentSize() == 0) continue;  // all fixed: nothing to determine
+      if (part.problem->TangentSize() == 0) return;  // all fixed: nothing to determine
       // A value far outside the machine (1e300, x = 1000 m) is a fault of the data, not
       // something a fit can absorb: name its row before any analysis is made of it.
       std::string why;
@@ -266,7 +266,7 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
                                      : fmt::format("{}", fmt::join(start.null_space, ", ")),
             count));
       }
-    }
+    };
     report.parts.resize(parts.size());
     const auto solve = [&](int k) {
       SubProblem& part = parts[k];
@@ -292,17 +292,31 @@ CalibrationResult RunPlan(const CalibrationPlan& plan, const Optimizer& optimize
       }
       if (options.loss) RecordRows(*part.problem, rows, &part_report);
       part_report.priors = PriorOutcomes(*part.problem, applied[k], part_report.std_dev_by_block);
-      part_report.fit = RecordFit(*part.problem, applied[k].data_residuals, rows);
-      part_report.fit.inherited =
+      // The residuals of a sub-problem that rests on inherited blocks are not tested
+      // (fit_verdict.h): its record keeps the parameters' part only.
+      std::vector<std::string> inherited =
           InheritedBlocks(stage.consumes, estimated, *part.problem, options.choices, part.limb);
+      part_report.fit =
+          RecordFit(*part.problem, applied[k].data_residuals, rows, inherited.empty());
+      part_report.fit.inherited = std::move(inherited);
     };
+    for (size_t k = 0; k < parts.size(); ++k) check(k);
     int residuals = 0;
     for (const SubProblem& part : parts) residuals += part.problem->NumResiduals();
     if (options.pool && parts.size() > 1 && optimizer.ThreadSafe() &&
         residuals >= options.parallel_min_residuals) {
       options.pool->ParallelFor(static_cast<int>(parts.size()), solve);
     } else {
-      for (size_t k = 0; k < parts.size(); ++k) solve(static_cast<int>(k));
+      // One at a time: each sub-problem is released once solved and recorded (its terms'
+      // per-row data and its evaluation caches), so that the stage holds fewer sub-problems
+      // the further it gets. Kept: what the covariance reads, and an unconverged one whose
+      // row the check below may name.
+      for (size_t k = 0; k < parts.size(); ++k) {
+        solve(static_cast<int>(k));
+        const bool keep = options.covariance ||
+                          (options.stop_unconverged && !report.parts[k].summary.converged());
+        if (!keep) parts[k].problem.reset();
+      }
     }
     if (options.stop_unconverged) {
       for (size_t k = 0; k < parts.size(); ++k) {

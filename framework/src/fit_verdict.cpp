@@ -134,15 +134,24 @@ FitVerdict AssessFit(const CalibrationResult& result, const MeasurementSet& data
       if (fit.parameters == 0 || !fit.inherited.empty()) continue;
       const bool normalise =
           options.noise_declared && fit.expected_variance.size() == fit.residuals.size();
-      int series_count = 0;
-      for (int s : fit.series) series_count = std::max(series_count, s + 1);
+      const int series_count = fit.SeriesCount();
       for (int s = 0; s < series_count; ++s) {
+        // The series' residuals in residual order: one component of one run (a series is
+        // one term's component), row by row.
         std::vector<Eigen::Index> members;
-        for (size_t i = 0; i < fit.series.size(); ++i) {
-          const int row = fit.row[i];
-          if (fit.series[i] != s || row < 0 || row >= static_cast<int>(data.rows.size())) continue;
-          if (normalise && !(fit.expected_variance[static_cast<Eigen::Index>(i)] > 0.0)) continue;
-          members.push_back(static_cast<Eigen::Index>(i));
+        std::vector<int> member_rows;
+        for (const FitRecord::Run& run : fit.runs) {
+          const int per_row = static_cast<int>(run.series.size());
+          for (int c = 0; c < per_row; ++c) {
+            if (run.series[static_cast<size_t>(c)] != s) continue;
+            for (int i = run.begin + c; i < run.end; i += per_row) {
+              const int row = (i - run.begin) / per_row;
+              if (row >= static_cast<int>(data.rows.size())) continue;
+              if (normalise && !(fit.expected_variance[i] > 0.0)) continue;
+              members.push_back(i);
+              member_rows.push_back(row);
+            }
+          }
         }
         if (members.size() < 4) continue;
         const Eigen::Index n = static_cast<Eigen::Index>(members.size());
@@ -156,9 +165,7 @@ FitVerdict AssessFit(const CalibrationResult& result, const MeasurementSet& data
         for (Eigen::Index j = 0; j < inputs; ++j) {
           Eigen::VectorXd q(n);
           for (Eigen::Index m = 0; m < n; ++m) {
-            q[m] = data.rows[static_cast<size_t>(
-                                 fit.row[static_cast<size_t>(members[static_cast<size_t>(m)])])]
-                       .inputs[j];
+            q[m] = data.rows[static_cast<size_t>(member_rows[static_cast<size_t>(m)])].inputs[j];
           }
           const TrendTest test = TestTrend(y, q);
           if (!test.tested) continue;

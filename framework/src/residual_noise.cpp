@@ -124,7 +124,7 @@ void ExpectResidualVariances(const Mechanism& start, const MeasurementSet& data,
       const Eigen::MatrixXd& D = derivative[s][k];
       fit.expected_variance = Eigen::VectorXd::Constant(fit.residuals.size(), 0.0);
       for (Eigen::Index i = 0; i < fit.residuals.size() && i < D.rows(); ++i) {
-        const int row = fit.row[static_cast<size_t>(i)];
+        const int row = fit.Row(i);
         if (row < 0 || row >= static_cast<int>(covariance.size())) continue;
         const Vector6d d = D.row(i).transpose();
         fit.expected_variance[i] = d.dot(covariance[static_cast<size_t>(row)] * d);
