@@ -356,11 +356,19 @@ NloptOptimizer::NloptOptimizer(const std::string& algorithm) : algorithm_(algori
         fmt::format("unknown NLopt algorithm '{}': drop the NLOPT_ prefix (nlopt:{}); valid: {}",
                     algorithm, algorithm.substr(6), ValidNames()));
   }
-  const nlopt_algorithm id = nlopt_algorithm_from_string(algorithm.c_str());
-  if (static_cast<int>(id) < 0 || static_cast<int>(id) >= NLOPT_NUM_ALGORITHMS) {
+  // The name is looked up here rather than with nlopt_algorithm_from_string, which returns
+  // -1 for an unknown name as an nlopt_algorithm: a value outside the enumeration, whose mere
+  // load is undefined behaviour (clang's -fsanitize=enum reports it).
+  int index = -1;
+  for (int a = 0; a < NLOPT_NUM_ALGORITHMS && index < 0; ++a) {
+    const char* name = nlopt_algorithm_to_string(static_cast<nlopt_algorithm>(a));
+    if (name && algorithm == name) index = a;
+  }
+  if (index < 0) {
     throw UsageError(
         fmt::format("unknown NLopt algorithm '{}' (valid: {})", algorithm, ValidNames()));
   }
+  const auto id = static_cast<nlopt_algorithm>(index);
   if (id == NLOPT_LD_LBFGS_NOCEDAL) {
     throw UsageError(fmt::format(
         "NLopt algorithm '{}' is not compiled into this NLopt; use nlopt:LD_LBFGS (valid: {})",
