@@ -42,14 +42,12 @@ find_package(NLopt 2.7 REQUIRED CONFIG
 add_library(pkmcal_warnings INTERFACE)
 target_compile_options(pkmcal_warnings INTERFACE
   "$<BUILD_INTERFACE:-Wall;-Wextra;-Wpedantic;$<$<BOOL:${PKMCAL_WERROR}>:-Werror>>")
-if(PKMCAL_SANITIZE)
-  target_compile_options(pkmcal_warnings INTERFACE
-    "$<BUILD_INTERFACE:-fsanitize=address,undefined;-fno-omit-frame-pointer;-fno-sanitize-recover=all>")
-  target_link_options(pkmcal_warnings INTERFACE "$<BUILD_INTERFACE:-fsanitize=address,undefined>")
-endif()
 # Fuzzing: every library of the project with coverage instrumentation for libFuzzer plus ASan
 # and UBSan (errors abort, so libFuzzer sees them as crashes); the harnesses add the fuzzer's
-# main (tests/fuzz/CMakeLists.txt). Use a build directory of its own (scripts/fuzz.sh).
+# main (tests/fuzz/CMakeLists.txt). Alone (scripts/fuzz.sh's build-fuzz/) or together with
+# PKMCAL_SANITIZE and the tests: one clang build serving both the sanitizer pass and the fuzz
+# harnesses (.ci/run; the coverage hooks are no-ops outside libFuzzer), so CI compiles the
+# libraries once instead of twice.
 if(PKMCAL_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "PKMCAL_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
@@ -57,7 +55,12 @@ if(PKMCAL_FUZZ)
       "(scripts/fuzz.sh does)")
   endif()
   target_compile_options(pkmcal_warnings INTERFACE
-    "$<BUILD_INTERFACE:-fsanitize=fuzzer-no-link,address,undefined;-fno-omit-frame-pointer;-fno-sanitize-recover=all>")
+    "$<BUILD_INTERFACE:-fsanitize=fuzzer-no-link,address,undefined;-fno-omit-frame-pointer;-fno-sanitize-recover=all>"
+    "$<BUILD_INTERFACE:-fsanitize-coverage-ignorelist=${PROJECT_SOURCE_DIR}/cmake/fuzz-coverage-ignorelist.txt>")
+  target_link_options(pkmcal_warnings INTERFACE "$<BUILD_INTERFACE:-fsanitize=address,undefined>")
+elseif(PKMCAL_SANITIZE)
+  target_compile_options(pkmcal_warnings INTERFACE
+    "$<BUILD_INTERFACE:-fsanitize=address,undefined;-fno-omit-frame-pointer;-fno-sanitize-recover=all>")
   target_link_options(pkmcal_warnings INTERFACE "$<BUILD_INTERFACE:-fsanitize=address,undefined>")
 endif()
 

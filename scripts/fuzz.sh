@@ -10,6 +10,9 @@
 # Environment: PKMCAL_FUZZ_CXX (default clang++-14); PKMCAL_FUZZ_FLAGS, the optimisation and
 # debug flags (default -O1 -g1; read when build-fuzz/ is first configured); PKMCAL_FUZZ_MAX_LEN
 # overrides every harness's -max_len (tests/fuzz/CMakeLists.txt sets them).
+# PKMCAL_FUZZ_BUILD_DIR=DIR uses another build directory instead of build-fuzz/: one configured
+# with -DPKMCAL_FUZZ=ON already (.ci/run's build-asan/, which also builds the tests with the
+# same libraries), or a new one that this script configures as it would build-fuzz/.
 # PKMCAL_FUZZ_RUNS=N makes a run reproducible (what CI does): each harness then stops after N
 # executions from the fixed random seed PKMCAL_FUZZ_SEED (default 1), SECONDS only a cap, and
 # it starts from the seeds alone (not from the corpus earlier runs grew, which differs from
@@ -23,7 +26,8 @@ if ! [[ $seconds =~ ^[0-9]+$ ]] || [ "$seconds" -eq 0 ]; then
   echo "usage: scripts/fuzz.sh [SECONDS] [LIBFUZZER-FLAG...]" >&2
   exit 2
 fi
-build=build-fuzz
+build=${PKMCAL_FUZZ_BUILD_DIR:-build-fuzz}
+[[ $build = /* ]] || build=$root/$build
 if [ -n "${PKMCAL_FUZZ_RUNS:-}" ] && ! [[ $PKMCAL_FUZZ_RUNS =~ ^[1-9][0-9]*$ ]]; then
   echo "scripts/fuzz.sh: PKMCAL_FUZZ_RUNS must be a positive count, not '$PKMCAL_FUZZ_RUNS'" >&2
   exit 2
@@ -31,7 +35,12 @@ fi
 
 bash scripts/install-deps.sh fuzz
 start=$(date +%s)
-if [ ! -f "$build/CMakeCache.txt" ]; then
+if [ -f "$build/CMakeCache.txt" ]; then
+  if ! grep -q '^PKMCAL_FUZZ:BOOL=ON$' "$build/CMakeCache.txt"; then
+    echo "scripts/fuzz.sh: $build is not configured with -DPKMCAL_FUZZ=ON" >&2
+    exit 2
+  fi
+else
   configure=(-DCMAKE_CXX_COMPILER="${PKMCAL_FUZZ_CXX:-clang++-14}" -DPKMCAL_FUZZ=ON
              -DPKMCAL_BUILD_TESTS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
              # -O1 -g1, assertions left on: line numbers in the reports, and it compiles in
@@ -56,7 +65,7 @@ parallel=${PKMCAL_FUZZ_PARALLEL:-$(nproc)}
 fuzz_one() {  # NAME EXE SEEDS MAX_LEN [LIBFUZZER-FLAG...]: runs one, writes $run/result
   local name=$1 exe=$2 seeds=$3 max_len=$4
   shift 4
-  local run=$root/$build/fuzz/$name
+  local run=$build/fuzz/$name
   local dirs flags t0 rc elapsed
   dirs=("$run/corpus" "$root/tests/fuzz/corpus/$name" "$run/examples")
   [ -d "tests/fuzz/regressions/$name" ] && dirs+=("$root/tests/fuzz/regressions/$name")
@@ -77,7 +86,7 @@ fuzz_one() {  # NAME EXE SEEDS MAX_LEN [LIBFUZZER-FLAG...]: runs one, writes $ru
 names=()
 while IFS=$'\t' read -r name exe seeds max_len; do
   max_len=${PKMCAL_FUZZ_MAX_LEN:-$max_len}
-  run=$root/$build/fuzz/$name
+  run=$build/fuzz/$name
   mkdir -p "$run/corpus" "$run/artifacts"
   rm -rf "$run/examples" "$run"/*.log "$run/result"
   mkdir -p "$run/examples"
@@ -92,7 +101,7 @@ wait
 
 failed=()
 for name in "${names[@]}"; do
-  run=$root/$build/fuzz/$name
+  run=$build/fuzz/$name
   read -r rc elapsed <"$run/result" || { rc=1; elapsed=0; }
   # Executions: the final stats of the run, or of each job's log with -jobs.
   execs=$(cat "$run"/*.log | awk '/^stat::number_of_executed_units:/ {n += $2} END {print n + 0}')

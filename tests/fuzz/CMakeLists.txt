@@ -48,9 +48,11 @@ if(PKMCAL_FUZZ)
   endforeach()
   file(GENERATE OUTPUT ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/fuzz-harnesses.txt
     CONTENT "${harness_list}")
-else()
+endif()
+if(PKMCAL_BUILD_TESTS)
   # The same harness code, built by the normal compiler with a main that runs files through
   # it: ctest replays every regression input, the seeds and the examples (fuzz.regressions.*).
+  # (Also beside the libFuzzer executables in a build with PKMCAL_FUZZ and the tests.)
   foreach(name IN LISTS PKMCAL_FUZZ_HARNESSES)
     add_executable(pkmcal_fuzz_replay_${name} ${name}_fuzz.cpp replay_main.cpp)
     target_include_directories(pkmcal_fuzz_replay_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
