@@ -185,8 +185,10 @@ add_test(NAME cli.gains.stewart
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stewart_gains_test.sh $<TARGET_FILE:pkmcal>
           ${PROJECT_SOURCE_DIR}/examples/stewart_mocap)
 set_tests_properties(cli.gains.stewart PROPERTIES LABELS "cli;gains")
-# `pkmcal report` (docs/report.md): the HTML page and what calibrate --report records for it.
-foreach(mechanism 3-PRS 3-RPS 6-UPS)
+# `pkmcal report` (docs/report.md): the HTML page and what calibrate --report records for it,
+# for every built-in mechanism (issue #12: "a valid, self-contained HTML file for every
+# built-in mechanism").
+foreach(mechanism 3-PRS 3-RPS 6-UPS 6-RUS linear-delta orthoglide rotary-delta)
   add_test(NAME cli.report.${mechanism}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_test.sh $<TARGET_FILE:pkmcal> ${mechanism})
   set_tests_properties(cli.report.${mechanism} PROPERTIES LABELS cli)

@@ -16,7 +16,7 @@ MECH=$2
 test_setup report
 cd "$WORK"
 case $MECH in
-  6-UPS) GRID=3 ;;
+  6-UPS|6-RUS) GRID=3 ;;
   *) GRID=5 ;;
 esac
 
