@@ -191,7 +191,8 @@ expect_fail 1 "a missing truth file" "missing\.json" -- \
   "$PKMCAL" monte-carlo --model nominal.json --truth missing.json --inputs q.csv --noise 1e-5 \
   --draws 4
 # Too few plan rows for the plan: every draw fails, named.
-grep -v '^#' q.csv | head -n 4 >three.csv
+# (awk, not grep | head: under pipefail head's early exit can kill grep with SIGPIPE, status 141)
+awk '!/^#/ && n++ < 4' q.csv >three.csv
 expect_fail 1 "3 plan rows: every draw fails" "4 of 4 draws failed" "draw 1 \(seed [0-9]+\)" -- \
   "$PKMCAL" monte-carlo --model nominal.json --truth truth.json --inputs three.csv \
   --noise 1e-5 --draws 4
